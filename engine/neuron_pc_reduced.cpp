@@ -39,6 +39,8 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
       g_ampa_nS(n, 0.0),
       g_gaba_nS(n, 0.0),
       spike_start_ms(n, -1e300),
+      c_at_spike(n, 0.0),
+      m_at_spike(n, 0.0),
       ampa_(dt, p.tau_ampa_ms),
       gaba_(dt, p.tau_gaba_ms),
       triangle_(p.triangle()),
@@ -47,7 +49,8 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
       c_next_(n),
       m_next_(n),
       v_sum_(n),
-      dv_last_(n) {
+      dv_last_(n),
+      slow_(n) {
   params.validate();
   require_positive("dt_ms", dt);
   const GateRates rc = pc_ca_rates(p.e_leak_mV), rm = pc_m_rates(p.e_leak_mV);
@@ -66,6 +69,8 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
   }
   ca_map_ = TriangleGateMap(triangle_, pc_ca_rates);
   m_map_ = TriangleGateMap(triangle_, pc_m_rates);
+  ca_table_ = GateTable(pc_ca_rates, dt / substeps_);
+  m_table_ = GateTable(pc_m_rates, dt);
 }
 
 TriangleGateMap::TriangleGateMap(const TriangleSpike& tri, GateRates (*rates)(double v_mV))
@@ -114,22 +119,22 @@ double TriangleGateMap::advance(double x, double from_ms, double to_ms) const {
   return a1 / a0 * (x - b0) + b1;
 }
 
-namespace {
-
-// Gate relaxation over h at a fixed voltage: x -> x0 + (x - x0) exp(-h / tau).
-inline double relax_gate(double x, GateRates r, double h_ms) {
-  const double sum = r.alpha + r.beta;
-  const double x0 = r.alpha / sum;
-  return x0 + (x - x0) * exp_fast(-h_ms * sum);
+double TriangleGateMap::from_crossing(double x_at_crossing, double since_ms) const {
+  double a, b;
+  lookup(since_ms, &a, &b);
+  return a * x_at_crossing + b;
 }
+
+namespace {
 
 struct PcUpdate {
   double v, v_inf, rate_per_ms;
 };
 // Exponential-Euler membrane sub-step with fixed gate values and (already averaged, mS/cm2)
 // synaptic conductances.
-inline PcUpdate pc_update(const PcReducedParams& p, double v, double c, double m, double g_syn_e,
-                          double g_syn_i, double h_ms) {
+[[gnu::always_inline]] inline PcUpdate pc_update(const PcReducedParams& p, double v, double c,
+                                                 double m, double g_syn_e, double g_syn_i,
+                                                 double h_ms) {
   const double g_ca = p.g_ca_mS_cm2 * c * c, g_m = p.g_m_mS_cm2 * m;
   const double g_total = p.g_leak_mS_cm2 + g_ca + g_m + g_syn_e + g_syn_i;
   const double drive = p.g_leak_mS_cm2 * p.e_leak_mV + g_ca * p.e_ca_mV + g_m * p.e_m_mV +
@@ -140,20 +145,46 @@ inline PcUpdate pc_update(const PcReducedParams& p, double v, double c, double m
 }
 
 // One fast-path sub-step of every cell (the loop that must vectorise: raw restrict pointers and
-// the parameters by value).
-void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, double fi,
-                     double* __restrict v_sub, double* __restrict c_sub, double* __restrict v_sum,
-                     double* __restrict dv_last, const double* __restrict m,
-                     const double* __restrict ga, const double* __restrict gg) {
+// the parameters by value). The Ca gate relaxes over the sub-step at its mean voltage, with the
+// relaxation factor of the sub-step tabulated (engine/gate_table.h).
+void pc_fast_substep(const PcReducedParams p, const GateTableView ca, int n, double hs, double fe,
+                     double fi, double* __restrict v_sub, double* __restrict c_sub,
+                     double* __restrict v_sum, double* __restrict dv_last,
+                     const double* __restrict m, const double* __restrict ga,
+                     const double* __restrict gg) {
   for (int i = 0; i < n; ++i) {
     const double v = v_sub[i];
     const double v1 = pc_update(p, v, c_sub[i], m[i], ga[i] * fe, gg[i] * fi, hs).v;
     const double v_mean = 0.5 * (v + v1);
-    c_sub[i] = relax_gate(c_sub[i], pc_ca_rates(v_mean), hs);
+    c_sub[i] = ca.relax_fixed_step(c_sub[i], v_mean);
     v_sum[i] += v_mean;
     dv_last[i] = v1 - v;
     v_sub[i] = v1;
   }
+}
+
+// The M gate of every cell relaxed over the whole step at the step's mean voltage.
+void pc_m_step(const GateTableView mt, int n, double inv_k, const double* __restrict m_in,
+               const double* __restrict v_sum, double* __restrict m_out) {
+  for (int i = 0; i < n; ++i) m_out[i] = mt.relax_fixed_step(m_in[i], v_sum[i] * inv_k);
+}
+
+// Cells that need the slow path: inside or leaving a triangular spike (the spike ends after
+// t_ms), or whose voltage may cross threshold in this step (it ends above threshold, or ends
+// within the margin of it on the way down). Written branch-free, then compacted.
+int pc_slow_cells(int n, double t_ms, double spike_duration_ms, double v_th, double margin,
+                  const double* __restrict spike_start, const double* __restrict v0,
+                  const double* __restrict v1, const double* __restrict dv_last,
+                  int* __restrict slow) {
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    const bool in_spike = spike_start[i] + spike_duration_ms > t_ms;
+    const double v_hi = v0[i] > v1[i] ? v0[i] : v1[i];
+    const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
+    slow[count] = i;
+    count += in_spike | may_cross;
+  }
+  return count;
 }
 
 }  // namespace
@@ -163,6 +194,7 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
   const int n = size(), k = substeps_;
   const PcReducedParams& p = params;
   const double h = dt_ms, hs = h / k, t_end = t_ms + h;
+  const GateTableView ca = ca_table_.view(), mt = m_table_.view();
   // Fast path for every cell as if it were between spikes (vectorised), `substeps_`
   // sub-steps. Per sub-step the membrane goes first (exponential Euler with the gates at their
   // sub-step start values and exact sub-step averages of the synaptic conductances: the gates
@@ -176,45 +208,34 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
   std::copy(c.begin(), c.end(), c_next_.begin());
   std::fill(v_sum_.begin(), v_sum_.end(), 0.0);
   for (int s = 0; s < k; ++s) {
-    pc_fast_substep(p, n, hs, nS_to_mS_cm2_ * ampa_sub_.average * sub_decay_ampa_[s],
+    pc_fast_substep(p, ca, n, hs, nS_to_mS_cm2_ * ampa_sub_.average * sub_decay_ampa_[s],
                     nS_to_mS_cm2_ * gaba_sub_.average * sub_decay_gaba_[s], v_next_.data(),
                     c_next_.data(), v_sum_.data(), dv_last_.data(), m.data(), g_ampa_nS.data(),
                     g_gaba_nS.data());
   }
-  {
-    double* __restrict m_out = m_next_.data();
-    const double* __restrict mi = m.data();
-    const double* __restrict v_sum = v_sum_.data();
-    const double inv_k = 1.0 / k;
-    for (int i = 0; i < n; ++i) m_out[i] = relax_gate(mi[i], pc_m_rates(v_sum[i] * inv_k), h);
-  }
+  pc_m_step(mt, n, 1.0 / k, m.data(), v_sum_.data(), m_next_.data());
   // Slow path: cells inside a triangular spike (gates advanced by the exact triangle map),
   // leaving one, or near threshold (re-integrated with kFineSubsteps sub-steps, the crossing
-  // solved for exactly inside its sub-step).
-  for (int i = 0; i < n; ++i) {
+  // solved for exactly inside its sub-step). They read the start-of-step state and overwrite
+  // the fast path's result.
+  const int slow_count = pc_slow_cells(n, t_ms, p.spike_duration_ms, p.v_threshold_mV,
+                                       kCrossingMarginMv, spike_start_ms.data(), v_mV.data(),
+                                       v_next_.data(), dv_last_.data(), slow_.data());
+  for (int q = 0; q < slow_count; ++q) {
+    const int i = slow_[q];
     const double spike_end = spike_start_ms[i] + p.spike_duration_ms;
     if (spike_end >= t_end) {
-      const double from = t_ms - spike_start_ms[i], to = t_end - spike_start_ms[i];
-      v_mV[i] = triangle_.voltage_mV(to);
-      c[i] = ca_map_.advance(c[i], from, to);
-      m[i] = m_map_.advance(m[i], from, to);
+      const double to = t_end - spike_start_ms[i];
+      v_next_[i] = triangle_.voltage_mV(to);
+      c_next_[i] = ca_map_.from_crossing(c_at_spike[i], to);
+      m_next_[i] = m_map_.from_crossing(m_at_spike[i], to);
       continue;
     }
     const bool leaving = spike_end > t_ms;
-    // A crossing is possible if V ends above threshold, or ends near it on the way down.
-    const double v_hi = v_mV[i] > v_next_[i] ? v_mV[i] : v_next_[i];
-    const bool may_cross = v_next_[i] >= p.v_threshold_mV ||
-                           (v_hi >= p.v_threshold_mV - kCrossingMarginMv && dv_last_[i] < 0.0);
-    if (!leaving && !may_cross) {
-      v_mV[i] = v_next_[i];
-      c[i] = c_next_[i];
-      m[i] = m_next_[i];
-      continue;
-    }
     double segment_start = t_ms, v = v_mV[i], ci = c[i], mi = m[i];
     if (leaving) {
-      ci = ca_map_.advance(ci, t_ms - spike_start_ms[i], p.spike_duration_ms);
-      mi = m_map_.advance(mi, t_ms - spike_start_ms[i], p.spike_duration_ms);
+      ci = ca_map_.from_crossing(c_at_spike[i], p.spike_duration_ms);
+      mi = m_map_.from_crossing(m_at_spike[i], p.spike_duration_ms);
       segment_start = spike_end;
       v = p.e_leak_mV;
       // The rest of the step starts from E_L, 35 mV below threshold: one exponential-Euler
@@ -227,9 +248,9 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
       const PcUpdate u = pc_update(p, v, ci, mi, ge, gi, rest);
       if (u.v < p.v_threshold_mV - kCrossingMarginMv) {
         const double v_mean = 0.5 * (v + u.v);
-        v_mV[i] = u.v;
-        c[i] = relax_gate(ci, pc_ca_rates(v_mean), rest);
-        m[i] = relax_gate(mi, pc_m_rates(v_mean), rest);
+        v_next_[i] = u.v;
+        c_next_[i] = ca.relax(ci, v_mean, rest);
+        m_next_[i] = mt.relax(mi, v_mean, rest);
         continue;
       }
     }
@@ -257,22 +278,27 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
         spike_start_ms[i] = t_spike;
         // Gates: between-spike dynamics up to the crossing, then the triangle.
         const double v_mean = 0.5 * (v + p.v_threshold_mV);
-        ci = ca_map_.advance(relax_gate(ci, pc_ca_rates(v_mean), ts), 0.0, t_end - t_spike);
-        mi = m_map_.advance(relax_gate(mi, pc_m_rates(v_mean), ts), 0.0, t_end - t_spike);
+        c_at_spike[i] = ca.relax(ci, v_mean, ts);
+        m_at_spike[i] = mt.relax(mi, v_mean, ts);
+        ci = ca_map_.from_crossing(c_at_spike[i], t_end - t_spike);
+        mi = m_map_.from_crossing(m_at_spike[i], t_end - t_spike);
         v = triangle_.voltage_mV(t_end - t_spike);
         break;
       }
       const double v_mean = 0.5 * (v + u.v);
-      ci = relax_gate(ci, pc_ca_rates(v_mean), hf);
-      mi = relax_gate(mi, pc_m_rates(v_mean), hf);
+      ci = ca.relax(ci, v_mean, hf);
+      mi = mt.relax(mi, v_mean, hf);
       v = u.v;
       ge *= de;
       gi *= di;
     }
-    v_mV[i] = v;
-    c[i] = ci;
-    m[i] = mi;
+    v_next_[i] = v;
+    c_next_[i] = ci;
+    m_next_[i] = mi;
   }
+  v_mV.swap(v_next_);
+  c.swap(c_next_);
+  m.swap(m_next_);
   for (int i = 0; i < n; ++i) {
     g_ampa_nS[i] *= ampa_.decay;
     g_gaba_nS[i] *= gaba_.decay;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/gate_table.h"
 #include "engine/membrane.h"
 #include "engine/pc_gates.h"
 
@@ -53,6 +54,8 @@ class TriangleGateMap {
   TriangleGateMap() = default;
   TriangleGateMap(const TriangleSpike& triangle, GateRates (*rates)(double v_mV));
   double advance(double x, double from_ms, double to_ms) const;
+  // The gate since_ms after the crossing, from its value at the crossing: A(s) x(0) + B(s).
+  double from_crossing(double x_at_crossing, double since_ms) const;
 
  private:
   static constexpr int kPoints = 1024;
@@ -75,6 +78,7 @@ struct PcReducedLayer {
   double dt_ms;
   std::vector<double> v_mV, c, m, g_ampa_nS, g_gaba_nS;
   std::vector<double> spike_start_ms;
+  std::vector<double> c_at_spike, m_at_spike;  // gate values at the last threshold crossing
 
  private:
   SynapseStep ampa_, gaba_, ampa_sub_, gaba_sub_, ampa_fine_, gaba_fine_;
@@ -82,8 +86,11 @@ struct PcReducedLayer {
   std::vector<double> sub_decay_ampa_, sub_decay_gaba_;
   TriangleSpike triangle_;
   TriangleGateMap ca_map_, m_map_;
+  GateTable ca_table_;  // Ca gate, decay over one fast-path sub-step
+  GateTable m_table_;   // M gate, decay over one step
   double nS_to_mS_cm2_;
   std::vector<double> v_next_, c_next_, m_next_, v_sum_, dv_last_;
+  std::vector<int> slow_;  // cells of this step that take the slow path
 };
 
 }  // namespace vorbench
