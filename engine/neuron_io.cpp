@@ -68,12 +68,6 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
     require_param(std::isfinite(j.w_nS) && j.w_nS >= 0, "io.gap_junction_w_nS", j.w_nS,
                   "must be a finite number >= 0");
   }
-  for (const auto& j : junctions) {
-    junction_a_.push_back(j.a);
-    junction_b_.push_back(j.b);
-    junction_w_nS_.push_back(j.w_nS);
-  }
-  junction_g_nS_.resize(junctions.size());
   // Neighbour lists (both directions of every junction) for the near-threshold path.
   neighbour_begin_.assign(n + 1, 0);
   for (const auto& j : junctions) {
@@ -90,6 +84,33 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
     neighbours_[fill[j.b]] = j.a;
     neighbour_w_nS_[fill[j.b]++] = j.w_nS;
   }
+  const int count = static_cast<int>(junctions.size());
+  for (const auto& j : junctions) {
+    junction_a_.push_back(j.a);
+    junction_b_.push_back(j.b);
+    junction_w_nS_.push_back(j.w_nS);
+  }
+  junction_a_.push_back(0);  // the padding junction: weight 0
+  junction_b_.push_back(0);
+  junction_w_nS_.push_back(0.0);
+  junction_g_nS_.assign(count + 1, 0.0);
+  std::vector<std::vector<std::pair<int, int>>> of_cell(n);  // (junction, neighbour) per cell
+  for (int q = 0; q < count; ++q) {
+    of_cell[junctions[q].a].push_back({q, junctions[q].b});
+    of_cell[junctions[q].b].push_back({q, junctions[q].a});
+  }
+  for (const auto& list : of_cell)
+    max_degree_ = std::max(max_degree_, static_cast<int>(list.size()));
+  padded_junction_.assign(static_cast<std::size_t>(max_degree_) * n, count);
+  padded_neighbour_.resize(padded_junction_.size());
+  for (int i = 0; i < n; ++i) {
+    for (int q = 0; q < max_degree_; ++q) {
+      const bool real = q < static_cast<int>(of_cell[i].size());
+      if (real) padded_junction_[q * n + i] = of_cell[i][q].first;
+      padded_neighbour_[q * n + i] = real ? of_cell[i][q].second : i;
+    }
+  }
+  in_spike_.reserve(n);
 }
 
 namespace {
@@ -118,6 +139,16 @@ void junction_conductances(int count, const int* __restrict a, const int* __rest
                            double* __restrict g_nS) {
   for (int q = 0; q < count; ++q) g_nS[q] = junction_conductance_nS(w_nS[q], v[a[q]], v[b[q]]);
 }
+// One padded slot of every cell: g_gap += g, gap_drive += g V_neighbour.
+void add_junction_slot(int n, const int* __restrict junction, const int* __restrict neighbour,
+                       const double* __restrict g_nS, const double* __restrict v,
+                       double* __restrict g_gap, double* __restrict gap_drive) {
+  for (int i = 0; i < n; ++i) {
+    const double g = g_nS[junction[i]];
+    g_gap[i] += g;
+    gap_drive[i] += g * v[neighbour[i]];
+  }
+}
 // Mean of each cell's voltage over sub-step s from the parabola through its predicted sub-step
 // boundary values pts[q * n + i] (trapezoid when there is a single sub-step).
 void parabola_averages(int n, int k, int s, const double* __restrict pts, double* __restrict avg) {
@@ -138,18 +169,14 @@ void IoLayer::accumulate_coupling(const double* v) {
   std::fill(g_gap_nS_.begin(), g_gap_nS_.end(), 0.0);
   std::fill(gap_drive_.begin(), gap_drive_.end(), 0.0);
   if (!gap_junctions_enabled) return;
-  // Conductances first (a gather loop that vectorises), then the scatter into both cells.
-  const int count = static_cast<int>(junctions.size());
-  const int* ja = junction_a_.data();
-  const int* jb = junction_b_.data();
-  const double* jg = junction_g_nS_.data();
-  junction_conductances(count, ja, jb, junction_w_nS_.data(), v, junction_g_nS_.data());
-  for (int q = 0; q < count; ++q) {
-    g_gap_nS_[ja[q]] += jg[q];
-    gap_drive_[ja[q]] += jg[q] * v[jb[q]];
-    g_gap_nS_[jb[q]] += jg[q];
-    gap_drive_[jb[q]] += jg[q] * v[ja[q]];
-  }
+  // Conductances once per junction (eq. 11 is symmetric in the two cells), then each cell
+  // gathers from its junctions: no scatter.
+  const int n = size(), count = static_cast<int>(junctions.size());
+  junction_conductances(count, junction_a_.data(), junction_b_.data(), junction_w_nS_.data(), v,
+                        junction_g_nS_.data());
+  for (int q = 0; q < max_degree_; ++q)
+    add_junction_slot(n, padded_junction_.data() + q * n, padded_neighbour_.data() + q * n,
+                      junction_g_nS_.data(), v, g_gap_nS_.data(), gap_drive_.data());
 }
 
 void IoLayer::free_substep_all(int s, const double* v_from, double* v_to) {
@@ -177,8 +204,10 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   accumulate_coupling(pts);
   for (int s = 0; s < k; ++s) free_substep_all(s, pts + s * n, pts + (s + 1) * n);
   // Triangular spikes are known exactly: overwrite the predicted points of spiking cells.
-  for (int i = 0; i < n; ++i) {
-    if (spike_start_ms[i] + p.spike_duration_ms <= t_ms) continue;
+  in_spike_.clear();
+  for (int i = 0; i < n; ++i)
+    if (spike_start_ms[i] + p.spike_duration_ms > t_ms) in_spike_.push_back(i);
+  for (int i : in_spike_) {
     for (int s = 1; s <= k; ++s) {
       const double since = t_ms + s * hs - spike_start_ms[i];
       pts[s * n + i] = since <= p.spike_duration_ms ? triangle_.voltage_mV(since) : p.e_leak_mV;
@@ -189,9 +218,8 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   std::copy(pts, pts + n, v_corr_.begin());
   for (int s = 0; s < k; ++s) {
     parabola_averages(n, k, s, pts, v_avg_.data());
-    for (int i = 0; i < n; ++i)  // cells in (or just out of) a triangular spike: exact
-      if (spike_start_ms[i] + p.spike_duration_ms > t_ms)
-        v_avg_[i] = substep_average_mV(i, s, t_ms);
+    for (int i : in_spike_)  // cells in (or just out of) a triangular spike: exact
+      v_avg_[i] = substep_average_mV(i, s, t_ms);
     accumulate_coupling(v_avg_.data());
     free_substep_all(s, v_corr_.data() + s * n, v_corr_.data() + (s + 1) * n);
   }

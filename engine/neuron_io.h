@@ -54,7 +54,10 @@ struct IoLayer {
   void step(double t_ms, std::vector<int>* spiking, std::vector<double>* spike_times_ms);
   int size() const { return static_cast<int>(v_mV.size()); }
 
-  static constexpr double kMaxSubstepMs = 0.125;    // fast-path sub-step bound
+  // Fast-path sub-step bound: one sub-step at dt 0.25 ms. Against the RK4 reference
+  // (tests/engine/neuron_reference_test) this gives 0.017 / 0.038 ms (pair / four cells) where
+  // two sub-steps give 0.012 / 0.034 ms; the tolerance is 0.1 ms.
+  static constexpr double kMaxSubstepMs = 0.25;
   static constexpr int kFineSubsteps = 4;           // sub-steps of a step near threshold
   static constexpr double kCrossingMarginMv = 1.0;  // "near threshold" band
 
@@ -82,8 +85,16 @@ struct IoLayer {
   std::vector<double> prev_spike_start_ms_;          // before this step's fine path
   std::vector<std::pair<int, double>> step_spikes_;  // spikes of the current step
   std::vector<int> redo_;
-  std::vector<int> junction_a_, junction_b_;  // the junctions as arrays (vectorised loop)
+  std::vector<int> in_spike_;  // cells inside (or leaving) a triangular spike in this step
+  // The junctions as arrays (their conductances are computed once per evaluation, in a
+  // vectorised loop), plus a last entry of conductance 0 for padding.
+  std::vector<int> junction_a_, junction_b_;
   std::vector<double> junction_w_nS_, junction_g_nS_;
+  // Every cell's junctions and neighbours padded to the largest degree (padding: the zero
+  // junction and the cell itself), slot-major: slot q of cell i at q * n + i, so that each cell
+  // gathers its coupling in a vectorised loop (no scatter).
+  int max_degree_ = 0;
+  std::vector<int> padded_junction_, padded_neighbour_;
   std::vector<int> neighbour_begin_, neighbours_;
   std::vector<double> neighbour_w_nS_;
 };

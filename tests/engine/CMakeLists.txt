@@ -9,3 +9,12 @@ add_executable(engine_realtime_tests rt_supervisor_realtime_test.cpp)
 target_link_libraries(engine_realtime_tests PRIVATE vorbench_engine GTest::gtest_main)
 gtest_discover_tests(engine_realtime_tests PROPERTIES LABELS realtime RUN_SERIAL TRUE
                      DISCOVERY_TIMEOUT 60)
+
+# Google Benchmark of the hot kernels (not part of ctest; see engine_gbench.cpp).
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(engine_gbench engine_gbench.cpp)
+  target_link_libraries(engine_gbench PRIVATE vorbench_engine benchmark::benchmark)
+  # The same flags as the engine, so that the inlined kernels compile as they do there.
+  target_compile_options(engine_gbench PRIVATE -fno-trapping-math)
+endif()
