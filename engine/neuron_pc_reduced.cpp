@@ -50,7 +50,9 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
       m_next_(n),
       v_sum_(n),
       dv_last_(n),
-      slow_(n) {
+      inside_(n),
+      leaving_(n),
+      near_(n) {
   params.validate();
   require_positive("dt_ms", dt);
   const GateRates rc = pc_ca_rates(p.e_leak_mV), rm = pc_m_rates(p.e_leak_mV);
@@ -69,12 +71,21 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
   }
   ca_map_ = TriangleGateMap(triangle_, pc_ca_rates);
   m_map_ = TriangleGateMap(triangle_, pc_m_rates);
-  ca_table_ = GateTable(pc_ca_rates, dt / substeps_);
+  ca_table_ = GateTable(pc_ca_rates, dt);
   m_table_ = GateTable(pc_m_rates, dt);
+  near_batch_.resize(n);
+}
+
+void PcReducedLayer::NearBatch::resize(int n) {
+  for (auto* x : {&v, &c, &m, &ge, &gi, &crossed, &sub, &v0, &v1, &v_inf, &rate, &c0, &m0})
+    x->resize(n);
 }
 
 TriangleGateMap::TriangleGateMap(const TriangleSpike& tri, GateRates (*rates)(double v_mV))
-    : ds_ms_(tri.duration_ms / kPoints), a_(kPoints + 1), b_(kPoints + 1) {
+    : ds_ms_(tri.duration_ms / kPoints),
+      per_ms_(kPoints / tri.duration_ms),
+      a_(kPoints + 1),
+      b_(kPoints + 1) {
   // Along the prescribed triangle, x' = alpha(V(s)) (1 - x) - beta(V(s)) x is linear in x, so
   // x(s) = A(s) x(0) + B(s) with A' = -(alpha + beta) A, B' = alpha - (alpha + beta) B,
   // A(0) = 1, B(0) = 0 (RK4, 8 steps per table interval).
@@ -104,25 +115,11 @@ TriangleGateMap::TriangleGateMap(const TriangleSpike& tri, GateRates (*rates)(do
   }
 }
 
-void TriangleGateMap::lookup(double since_ms, double* a, double* b) const {
-  const double x = std::clamp(since_ms / ds_ms_, 0.0, static_cast<double>(kPoints));
-  const int k = std::min(kPoints - 1, static_cast<int>(x));
-  const double u = x - k;
-  *a = a_[k] + (a_[k + 1] - a_[k]) * u;
-  *b = b_[k] + (b_[k + 1] - b_[k]) * u;
-}
-
 double TriangleGateMap::advance(double x, double from_ms, double to_ms) const {
   double a0, b0, a1, b1;
   lookup(from_ms, &a0, &b0);
   lookup(to_ms, &a1, &b1);
   return a1 / a0 * (x - b0) + b1;
-}
-
-double TriangleGateMap::from_crossing(double x_at_crossing, double since_ms) const {
-  double a, b;
-  lookup(since_ms, &a, &b);
-  return a * x_at_crossing + b;
 }
 
 namespace {
@@ -144,45 +141,52 @@ struct PcUpdate {
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
-// One fast-path sub-step of every cell (the loop that must vectorise: raw restrict pointers and
-// the parameters by value). The Ca gate relaxes over the sub-step at its mean voltage, with the
-// relaxation factor of the sub-step tabulated (engine/gate_table.h).
-void pc_fast_substep(const PcReducedParams p, const GateTableView ca, int n, double hs, double fe,
-                     double fi, double* __restrict v_sub, double* __restrict c_sub,
-                     double* __restrict v_sum, double* __restrict dv_last,
-                     const double* __restrict m, const double* __restrict ga,
-                     const double* __restrict gg) {
+// One fast-path membrane sub-step of every cell (the loop that must vectorise: raw restrict
+// pointers and the parameters by value); accumulates the sub-step mean voltages.
+void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, double fi,
+                     double* __restrict v_sub, double* __restrict v_sum, double* __restrict dv_last,
+                     const double* __restrict c, const double* __restrict m,
+                     const double* __restrict ga, const double* __restrict gg) {
   for (int i = 0; i < n; ++i) {
     const double v = v_sub[i];
-    const double v1 = pc_update(p, v, c_sub[i], m[i], ga[i] * fe, gg[i] * fi, hs).v;
-    const double v_mean = 0.5 * (v + v1);
-    c_sub[i] = ca.relax_fixed_step(c_sub[i], v_mean);
-    v_sum[i] += v_mean;
+    const double v1 = pc_update(p, v, c[i], m[i], ga[i] * fe, gg[i] * fi, hs).v;
+    v_sum[i] += 0.5 * (v + v1);
     dv_last[i] = v1 - v;
     v_sub[i] = v1;
   }
 }
 
-// The M gate of every cell relaxed over the whole step at the step's mean voltage.
-void pc_m_step(const GateTableView mt, int n, double inv_k, const double* __restrict m_in,
-               const double* __restrict v_sum, double* __restrict m_out) {
-  for (int i = 0; i < n; ++i) m_out[i] = mt.relax_fixed_step(m_in[i], v_sum[i] * inv_k);
+// A gate of every cell relaxed over the whole step at the step's mean voltage (the table's
+// decay is for one step).
+void pc_gate_step(const GateTableView gate, int n, double inv_k, const double* __restrict x_in,
+                  const double* __restrict v_sum, double* __restrict x_out) {
+  for (int i = 0; i < n; ++i) x_out[i] = gate.relax_fixed_step(x_in[i], v_sum[i] * inv_k);
 }
 
-// Cells that need the slow path: inside or leaving a triangular spike (the spike ends after
-// t_ms), or whose voltage may cross threshold in this step (it ends above threshold, or ends
-// within the margin of it on the way down). Written branch-free, then compacted.
-int pc_slow_cells(int n, double t_ms, double spike_duration_ms, double v_th, double margin,
-                  const double* __restrict spike_start, const double* __restrict v0,
-                  const double* __restrict v1, const double* __restrict dv_last,
-                  int* __restrict slow) {
-  int count = 0;
-  for (int i = 0; i < n; ++i) {
-    const bool in_spike = spike_start[i] + spike_duration_ms > t_ms;
+// This step's slow cells by kind: inside a triangular spike for the whole step, leaving one
+// (it ends inside the step), or near threshold (between spikes, and V ends above threshold or
+// within the margin of it on the way down). Branch-free, compacted into three lists.
+struct SlowCounts {
+  int inside = 0, leaving = 0, near = 0;
+};
+SlowCounts pc_slow_cells(int n, double t_ms, double t_end, double spike_duration_ms, double v_th,
+                         double margin, const double* __restrict spike_start,
+                         const double* __restrict v0, const double* __restrict v1,
+                         const double* __restrict dv_last, int* __restrict inside,
+                         int* __restrict leaving, int* __restrict near) {
+  SlowCounts count;
+  for (int i = 0; i < n; ++i) {  // every list takes i, only the one of its kind keeps it
+    const double spike_end = spike_start[i] + spike_duration_ms;
+    const bool whole = spike_end >= t_end;
+    const bool leave = !whole && spike_end > t_ms;
     const double v_hi = v0[i] > v1[i] ? v0[i] : v1[i];
     const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
-    slow[count] = i;
-    count += in_spike | may_cross;
+    inside[count.inside] = i;
+    count.inside += whole;
+    leaving[count.leaving] = i;
+    count.leaving += leave;
+    near[count.near] = i;
+    count.near += !whole && !leave && may_cross;
   }
   return count;
 }
@@ -194,58 +198,96 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
   const int n = size(), k = substeps_;
   const PcReducedParams& p = params;
   const double h = dt_ms, hs = h / k, t_end = t_ms + h;
-  const GateTableView ca = ca_table_.view(), mt = m_table_.view();
-  // Fast path for every cell as if it were between spikes (vectorised), `substeps_`
-  // sub-steps. Per sub-step the membrane goes first (exponential Euler with the gates at their
-  // sub-step start values and exact sub-step averages of the synaptic conductances: the gates
-  // change little in a sub-step and feed back on V only through small conductances), then the
-  // Ca gate (tau ~ 1 ms) relaxes at the sub-step's mean voltage; the slow M gate (tau from
-  // ~3 ms in a spike to ~1 s at rest) relaxes once per step at the step's mean voltage.
+  const GateTableView ca_step = ca_table_.view(), m_step = m_table_.view();
+  // Fast path for every cell as if it were between spikes (vectorised): `substeps_`
+  // exponential-Euler membrane sub-steps with the gates at their start-of-step values and exact
+  // sub-step averages of the synaptic conductances (the gates change little in a step and feed
+  // back on V only through small conductances), then both gates relax over the step at the
+  // step's mean voltage: the Ca gate (tau ~ 1 ms, 4 steps) and the slow M gate (tau from ~3 ms
+  // in a spike to ~1 s at rest). Relaxing Ca per sub-step instead changes the RK4 check
+  // (tests/engine/neuron_reference_test) by less than 1e-5 ms and costs a table lookup more.
   // Taking the voltage from this step (not extrapolated from the last) matters: PF volleys
   // make V jump at the start of a step.
   // Sub-steps outside, cells inside, so that the cell loop vectorises.
   std::copy(v_mV.begin(), v_mV.end(), v_next_.begin());
-  std::copy(c.begin(), c.end(), c_next_.begin());
   std::fill(v_sum_.begin(), v_sum_.end(), 0.0);
   for (int s = 0; s < k; ++s) {
-    pc_fast_substep(p, ca, n, hs, nS_to_mS_cm2_ * ampa_sub_.average * sub_decay_ampa_[s],
+    pc_fast_substep(p, n, hs, nS_to_mS_cm2_ * ampa_sub_.average * sub_decay_ampa_[s],
                     nS_to_mS_cm2_ * gaba_sub_.average * sub_decay_gaba_[s], v_next_.data(),
-                    c_next_.data(), v_sum_.data(), dv_last_.data(), m.data(), g_ampa_nS.data(),
+                    v_sum_.data(), dv_last_.data(), c.data(), m.data(), g_ampa_nS.data(),
                     g_gaba_nS.data());
   }
-  pc_m_step(mt, n, 1.0 / k, m.data(), v_sum_.data(), m_next_.data());
-  // Slow path: cells inside a triangular spike (gates advanced by the exact triangle map),
+  pc_gate_step(ca_step, n, 1.0 / k, c.data(), v_sum_.data(), c_next_.data());
+  pc_gate_step(m_step, n, 1.0 / k, m.data(), v_sum_.data(), m_next_.data());
+  // Slow paths: cells inside a triangular spike (gates advanced by the exact triangle map),
   // leaving one, or near threshold (re-integrated with kFineSubsteps sub-steps, the crossing
-  // solved for exactly inside its sub-step). They read the start-of-step state and overwrite
-  // the fast path's result.
-  const int slow_count = pc_slow_cells(n, t_ms, p.spike_duration_ms, p.v_threshold_mV,
-                                       kCrossingMarginMv, spike_start_ms.data(), v_mV.data(),
-                                       v_next_.data(), dv_last_.data(), slow_.data());
-  for (int q = 0; q < slow_count; ++q) {
-    const int i = slow_[q];
+  // solved for exactly inside its sub-step).
+  const SlowCounts count =
+      pc_slow_cells(n, t_ms, t_end, p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv,
+                    spike_start_ms.data(), v_mV.data(), v_next_.data(), dv_last_.data(),
+                    inside_.data(), leaving_.data(), near_.data());
+  inside_.resize(count.inside);
+  leaving_.resize(count.leaving);
+  near_.resize(count.near);
+  inside_spike(t_end);
+  leaving_spike(t_ms, spiking, spike_times_ms);
+  near_threshold(t_ms, spiking, spike_times_ms);
+  inside_.resize(n);
+  leaving_.resize(n);
+  near_.resize(n);
+  v_mV.swap(v_next_);
+  c.swap(c_next_);
+  m.swap(m_next_);
+  for (int i = 0; i < n; ++i) {
+    g_ampa_nS[i] *= ampa_.decay;
+    g_gaba_nS[i] *= gaba_.decay;
+  }
+}
+
+void PcReducedLayer::inside_spike(double t_end) {
+  for (int i : inside_) {
+    const double to = t_end - spike_start_ms[i];
+    v_next_[i] = triangle_.voltage_mV(to);
+    c_next_[i] = ca_map_.from_crossing(c_at_spike[i], to);
+    m_next_[i] = m_map_.from_crossing(m_at_spike[i], to);
+  }
+}
+
+void PcReducedLayer::start_spike(int i, double t_spike, double ts, double v_before, double c_before,
+                                 double m_before, double t_end, std::vector<int>* spiking,
+                                 std::vector<double>* spike_times_ms) {
+  const PcReducedParams& p = params;
+  spiking->push_back(i);
+  spike_times_ms->push_back(t_spike);
+  spike_start_ms[i] = t_spike;
+  // Gates: between-spike dynamics up to the crossing, then the triangle.
+  const double v_mean = 0.5 * (v_before + p.v_threshold_mV);
+  c_at_spike[i] = ca_table_.view().relax(c_before, v_mean, ts);
+  m_at_spike[i] = m_table_.view().relax(m_before, v_mean, ts);
+  v_next_[i] = triangle_.voltage_mV(t_end - t_spike);
+  c_next_[i] = ca_map_.from_crossing(c_at_spike[i], t_end - t_spike);
+  m_next_[i] = m_map_.from_crossing(m_at_spike[i], t_end - t_spike);
+}
+
+void PcReducedLayer::leaving_spike(double t_ms, std::vector<int>* spiking,
+                                   std::vector<double>* spike_times_ms) {
+  const PcReducedParams& p = params;
+  const GateTableView ca = ca_table_.view(), mt = m_table_.view();
+  const double t_end = t_ms + dt_ms;
+  for (int i : leaving_) {
     const double spike_end = spike_start_ms[i] + p.spike_duration_ms;
-    if (spike_end >= t_end) {
-      const double to = t_end - spike_start_ms[i];
-      v_next_[i] = triangle_.voltage_mV(to);
-      c_next_[i] = ca_map_.from_crossing(c_at_spike[i], to);
-      m_next_[i] = m_map_.from_crossing(m_at_spike[i], to);
-      continue;
-    }
-    const bool leaving = spike_end > t_ms;
-    double segment_start = t_ms, v = v_mV[i], ci = c[i], mi = m[i];
-    if (leaving) {
-      ci = ca_map_.from_crossing(c_at_spike[i], p.spike_duration_ms);
-      mi = m_map_.from_crossing(m_at_spike[i], p.spike_duration_ms);
-      segment_start = spike_end;
-      v = p.e_leak_mV;
-      // The rest of the step starts from E_L, 35 mV below threshold: one exponential-Euler
-      // step suffices unless it ends near threshold (then the fine path below takes over).
-      const double rest = t_end - spike_end, skip = spike_end - t_ms;
+    double ci = ca_map_.from_crossing(c_at_spike[i], p.spike_duration_ms);
+    double mi = m_map_.from_crossing(m_at_spike[i], p.spike_duration_ms);
+    double v = p.e_leak_mV;
+    // The rest of the step starts from E_L, 35 mV below threshold: one exponential-Euler step
+    // suffices unless it ends near threshold (then kFineSubsteps sub-steps).
+    const double rest = t_end - spike_end, skip = spike_end - t_ms;
+    const double ge0 = g_ampa_nS[i] * nS_to_mS_cm2_ * exp_fast(-skip / p.tau_ampa_ms);
+    const double gi0 = g_gaba_nS[i] * nS_to_mS_cm2_ * exp_fast(-skip / p.tau_gaba_ms);
+    {
       const SynapseStep se = synapse_step_fast(rest, p.tau_ampa_ms);
       const SynapseStep si = synapse_step_fast(rest, p.tau_gaba_ms);
-      const double ge = g_ampa_nS[i] * nS_to_mS_cm2_ * se.average * exp_fast(-skip / p.tau_ampa_ms);
-      const double gi = g_gaba_nS[i] * nS_to_mS_cm2_ * si.average * exp_fast(-skip / p.tau_gaba_ms);
-      const PcUpdate u = pc_update(p, v, ci, mi, ge, gi, rest);
+      const PcUpdate u = pc_update(p, v, ci, mi, ge0 * se.average, gi0 * si.average, rest);
       if (u.v < p.v_threshold_mV - kCrossingMarginMv) {
         const double v_mean = 0.5 * (v + u.v);
         v_next_[i] = u.v;
@@ -254,54 +296,104 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
         continue;
       }
     }
-    const double skip = segment_start - t_ms;
-    const double hf = (t_end - segment_start) / kFineSubsteps;
-    const bool whole_step = skip <= 0.0;
-    const SynapseStep se = whole_step ? ampa_fine_ : synapse_step_fast(hf, p.tau_ampa_ms);
-    const SynapseStep si = whole_step ? gaba_fine_ : synapse_step_fast(hf, p.tau_gaba_ms);
-    double ge = g_ampa_nS[i] * nS_to_mS_cm2_ * se.average;
-    double gi = g_gaba_nS[i] * nS_to_mS_cm2_ * si.average;
-    if (!whole_step) {
-      ge *= exp_fast(-skip / p.tau_ampa_ms);
-      gi *= exp_fast(-skip / p.tau_gaba_ms);
-    }
-    const double de = se.decay, di = si.decay;
-    for (int s = 0; s < kFineSubsteps; ++s) {
-      const double t0 = segment_start + s * hf;
+    const double hf = rest / kFineSubsteps;
+    const SynapseStep se = synapse_step_fast(hf, p.tau_ampa_ms);
+    const SynapseStep si = synapse_step_fast(hf, p.tau_gaba_ms);
+    double ge = ge0 * se.average, gi = gi0 * si.average;
+    bool fired = false;
+    for (int s = 0; s < kFineSubsteps && !fired; ++s) {
       const PcUpdate u = pc_update(p, v, ci, mi, ge, gi, hf);
       if (u.v >= p.v_threshold_mV) {
         const double ts =
             threshold_crossing_time_ms(v, u.v, u.v_inf, u.rate_per_ms, hf, p.v_threshold_mV);
-        const double t_spike = t0 + ts;
-        spiking->push_back(i);
-        spike_times_ms->push_back(t_spike);
-        spike_start_ms[i] = t_spike;
-        // Gates: between-spike dynamics up to the crossing, then the triangle.
-        const double v_mean = 0.5 * (v + p.v_threshold_mV);
-        c_at_spike[i] = ca.relax(ci, v_mean, ts);
-        m_at_spike[i] = mt.relax(mi, v_mean, ts);
-        ci = ca_map_.from_crossing(c_at_spike[i], t_end - t_spike);
-        mi = m_map_.from_crossing(m_at_spike[i], t_end - t_spike);
-        v = triangle_.voltage_mV(t_end - t_spike);
+        start_spike(i, spike_end + s * hf + ts, ts, v, ci, mi, t_end, spiking, spike_times_ms);
+        fired = true;
         break;
       }
       const double v_mean = 0.5 * (v + u.v);
       ci = ca.relax(ci, v_mean, hf);
       mi = mt.relax(mi, v_mean, hf);
       v = u.v;
-      ge *= de;
-      gi *= di;
+      ge *= se.decay;
+      gi *= si.decay;
     }
+    if (fired) continue;
     v_next_[i] = v;
     c_next_[i] = ci;
     m_next_[i] = mi;
   }
-  v_mV.swap(v_next_);
-  c.swap(c_next_);
-  m.swap(m_next_);
-  for (int i = 0; i < n; ++i) {
-    g_ampa_nS[i] *= ampa_.decay;
-    g_gaba_nS[i] *= gaba_.decay;
+}
+
+namespace {
+// kFineSubsteps sub-steps of `count` gathered near-threshold cells, vectorised across the
+// cells. A cell that crosses keeps its crossing sub-step's start and end (crossed = 1, sub =
+// its index) and is frozen from then on; the others end the step in v, c, m.
+void pc_near_substeps(const PcReducedParams p, const GateTableView ca, const GateTableView mt,
+                      int count, double hf, double de, double di, double* __restrict v,
+                      double* __restrict c, double* __restrict m, double* __restrict ge,
+                      double* __restrict gi, double* __restrict crossed, double* __restrict sub,
+                      double* __restrict v0, double* __restrict v1, double* __restrict v_inf,
+                      double* __restrict rate, double* __restrict c0, double* __restrict m0,
+                      int substeps) {
+  for (int q = 0; q < count; ++q) crossed[q] = 0.0;
+  for (int s = 0; s < substeps; ++s) {
+    for (int q = 0; q < count; ++q) {
+      const PcUpdate u = pc_update(p, v[q], c[q], m[q], ge[q], gi[q], hf);
+      const bool alive = crossed[q] == 0.0;
+      const bool cross_now = alive && u.v >= p.v_threshold_mV;
+      v0[q] = cross_now ? v[q] : v0[q];
+      v1[q] = cross_now ? u.v : v1[q];
+      v_inf[q] = cross_now ? u.v_inf : v_inf[q];
+      rate[q] = cross_now ? u.rate_per_ms : rate[q];
+      c0[q] = cross_now ? c[q] : c0[q];
+      m0[q] = cross_now ? m[q] : m0[q];
+      sub[q] = cross_now ? s : sub[q];
+      const double v_mean = 0.5 * (v[q] + u.v);
+      const double c1 = ca.relax(c[q], v_mean, hf), m1 = mt.relax(m[q], v_mean, hf);
+      const bool go_on = alive && !cross_now;
+      v[q] = go_on ? u.v : v[q];
+      c[q] = go_on ? c1 : c[q];
+      m[q] = go_on ? m1 : m[q];
+      crossed[q] = cross_now ? 1.0 : crossed[q];
+      ge[q] *= de;
+      gi[q] *= di;
+    }
+  }
+}
+}  // namespace
+
+void PcReducedLayer::near_threshold(double t_ms, std::vector<int>* spiking,
+                                    std::vector<double>* spike_times_ms) {
+  const int count = static_cast<int>(near_.size());
+  if (count == 0) return;
+  const PcReducedParams& p = params;
+  const double t_end = t_ms + dt_ms, hf = dt_ms / kFineSubsteps;
+  NearBatch& b = near_batch_;
+  const double fe = nS_to_mS_cm2_ * ampa_fine_.average, fi = nS_to_mS_cm2_ * gaba_fine_.average;
+  for (int q = 0; q < count; ++q) {
+    const int i = near_[q];
+    b.v[q] = v_mV[i];
+    b.c[q] = c[i];
+    b.m[q] = m[i];
+    b.ge[q] = g_ampa_nS[i] * fe;
+    b.gi[q] = g_gaba_nS[i] * fi;
+  }
+  pc_near_substeps(p, ca_table_.view(), m_table_.view(), count, hf, ampa_fine_.decay,
+                   gaba_fine_.decay, b.v.data(), b.c.data(), b.m.data(), b.ge.data(), b.gi.data(),
+                   b.crossed.data(), b.sub.data(), b.v0.data(), b.v1.data(), b.v_inf.data(),
+                   b.rate.data(), b.c0.data(), b.m0.data(), kFineSubsteps);
+  for (int q = 0; q < count; ++q) {
+    const int i = near_[q];
+    if (b.crossed[q] == 0.0) {
+      v_next_[i] = b.v[q];
+      c_next_[i] = b.c[q];
+      m_next_[i] = b.m[q];
+      continue;
+    }
+    const double ts =
+        threshold_crossing_time_ms(b.v0[q], b.v1[q], b.v_inf[q], b.rate[q], hf, p.v_threshold_mV);
+    start_spike(i, t_ms + b.sub[q] * hf + ts, ts, b.v0[q], b.c0[q], b.m0[q], t_end, spiking,
+                spike_times_ms);
   }
 }
 

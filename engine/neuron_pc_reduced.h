@@ -10,6 +10,7 @@
 // Units: V mV, t ms, membrane conductances mS/cm2, c_m uF/cm2, synaptic conductances nS.
 #pragma once
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -55,12 +56,22 @@ class TriangleGateMap {
   TriangleGateMap(const TriangleSpike& triangle, GateRates (*rates)(double v_mV));
   double advance(double x, double from_ms, double to_ms) const;
   // The gate since_ms after the crossing, from its value at the crossing: A(s) x(0) + B(s).
-  double from_crossing(double x_at_crossing, double since_ms) const;
+  double from_crossing(double x_at_crossing, double since_ms) const {
+    double a, b;
+    lookup(since_ms, &a, &b);
+    return a * x_at_crossing + b;
+  }
 
  private:
   static constexpr int kPoints = 1024;
-  void lookup(double since_ms, double* a, double* b) const;
-  double ds_ms_ = 1.0;
+  void lookup(double since_ms, double* a, double* b) const {
+    const double x = std::clamp(since_ms * per_ms_, 0.0, static_cast<double>(kPoints));
+    const int k = std::min(kPoints - 1, static_cast<int>(x));
+    const double u = x - k;
+    *a = a_[k] + (a_[k + 1] - a_[k]) * u;
+    *b = b_[k] + (b_[k + 1] - b_[k]) * u;
+  }
+  double ds_ms_ = 1.0, per_ms_ = 1.0;
   std::vector<double> a_, b_;
 };
 
@@ -86,11 +97,28 @@ struct PcReducedLayer {
   std::vector<double> sub_decay_ampa_, sub_decay_gaba_;
   TriangleSpike triangle_;
   TriangleGateMap ca_map_, m_map_;
-  GateTable ca_table_;  // Ca gate, decay over one fast-path sub-step
-  GateTable m_table_;   // M gate, decay over one step
+  GateTable ca_table_, m_table_;  // Ca and M gates, decay over one step
   double nS_to_mS_cm2_;
   std::vector<double> v_next_, c_next_, m_next_, v_sum_, dv_last_;
-  std::vector<int> slow_;  // cells of this step that take the slow path
+
+  // The slow paths, each over a compact list of this step's cells (they read the start-of-step
+  // state and overwrite the fast path's result in v_next_, c_next_, m_next_).
+  void inside_spike(double t_end);
+  void leaving_spike(double t_ms, std::vector<int>* spiking, std::vector<double>* spike_times_ms);
+  void near_threshold(double t_ms, std::vector<int>* spiking, std::vector<double>* spike_times_ms);
+  // Cell i crosses threshold at t_spike, ts into a sub-step that started at v_before with gates
+  // c_before, m_before: its gates at the crossing, then the triangle up to t_end.
+  void start_spike(int i, double t_spike, double ts, double v_before, double c_before,
+                   double m_before, double t_end, std::vector<int>* spiking,
+                   std::vector<double>* spike_times_ms);
+  std::vector<int> inside_, leaving_, near_;  // this step's slow cells by kind
+  // Near-threshold cells gathered (structure of arrays) so that their fine sub-steps vectorise.
+  struct NearBatch {
+    std::vector<double> v, c, m, ge, gi;              // running state
+    std::vector<double> crossed, sub;                 // crossing flag (0/1), its sub-step
+    std::vector<double> v0, v1, v_inf, rate, c0, m0;  // the crossing sub-step's start and end
+    void resize(int n);
+  } near_batch_;
 };
 
 }  // namespace vorbench
