@@ -1,5 +1,6 @@
 // Branch-free exp that the compiler can vectorise (std::exp is not vectorised without
-// -ffast-math). Relative error below 2e-16 for |x| <= 700; results are identical on every call
+// -ffast-math). Relative error below 1e-14 for |x| <= 700 (far below what the schemes resolve;
+// two Taylor terms more would reach 2e-16 at 15% more cost); results are identical on every call
 // (no dependence on the math library), which keeps runs bitwise reproducible.
 // Domain: |x| <= 700 (no clamping, which would stop vectorisation). The neuron models only pass
 // bounded arguments: exponential-Euler keeps V between the reversal potentials.
@@ -19,10 +20,8 @@ namespace vorbench {
   const std::uint64_t kbits = std::bit_cast<std::uint64_t>(kd);
   const double k = kd - kShift;
   const double r = (x - k * 6.93147180369123816490e-01) - k * 1.90821492927058770002e-10;
-  // e^r by its Taylor series to r^13 (|r| <= 0.347: truncation < 1e-17).
-  double p = 1.0 / 6227020800.0;
-  p = p * r + 1.0 / 479001600.0;
-  p = p * r + 1.0 / 39916800.0;
+  // e^r by its Taylor series to r^11 (|r| <= 0.347: truncation < 7e-15 relative).
+  double p = 1.0 / 39916800.0;
   p = p * r + 1.0 / 3628800.0;
   p = p * r + 1.0 / 362880.0;
   p = p * r + 1.0 / 40320.0;

@@ -4,9 +4,9 @@
 //   rate(V) = alpha + beta = 1 / tau_x   relaxation rate, 1/ms
 //   decay(V) = exp(-h rate(V))           relaxation factor over one fixed step h
 // each linearly interpolated on a uniform voltage grid. With the default 0.02 mV spacing the
-// interpolation error is below 1e-6 relative for the Table II rates (their voltage scales are
-// 5 mV and more: error ~ spacing^2 / 8 / scale^2), far below the integration error of the
-// schemes. Voltages outside [v_min, v_max] are clamped to the table's ends.
+// interpolation error is below 4e-6 relative for the Table II rates (their voltage scales are
+// 5 mV and more: error ~ spacing^2 / 8 / scale^2; tests/engine/fast_math_test), far below the
+// integration error of the schemes. Voltages outside [v_min, v_max] are clamped to the ends.
 #pragma once
 
 #include <algorithm>
@@ -79,6 +79,37 @@ class GateTable {
  private:
   double v_min_mV_ = 0, per_mV_ = 1, last_ = 0;
   std::vector<double> x0_, rate_, decay_;
+};
+
+// Any smooth function of the membrane voltage tabulated the same way (linear interpolation on
+// a uniform grid, clamped to the table's ends), for example the NMDA block of eq. (9).
+struct VoltageTableView {
+  const double* __restrict value;
+  double v_min_mV, per_mV, last;
+  [[gnu::always_inline]] double at(double v_mV) const {
+    const double pos = std::min(std::max((v_mV - v_min_mV) * per_mV, 0.0), last);
+    const int k = static_cast<int>(pos);
+    return value[k] + (pos - k) * (value[k + 1] - value[k]);
+  }
+};
+
+class VoltageTable {
+ public:
+  VoltageTable() = default;
+  template <class F>
+  VoltageTable(F&& f, double v_min_mV = -130.0, double v_max_mV = 60.0, double spacing_mV = 0.02)
+      : v_min_mV_(v_min_mV), per_mV_(1.0 / spacing_mV) {
+    const int intervals = static_cast<int>((v_max_mV - v_min_mV) / spacing_mV + 0.5);
+    last_ = intervals;
+    value_.resize(intervals + 2);
+    for (int k = 0; k <= intervals + 1; ++k)
+      value_[k] = f(v_min_mV + std::min(k, intervals) * spacing_mV);
+  }
+  VoltageTableView view() const { return {value_.data(), v_min_mV_, per_mV_, last_}; }
+
+ private:
+  double v_min_mV_ = 0, per_mV_ = 1, last_ = 0;
+  std::vector<double> value_;
 };
 
 }  // namespace vorbench

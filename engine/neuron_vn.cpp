@@ -47,9 +47,11 @@ VnLayer::VnLayer(const VnParams& p, int n, double dt)
       gaba_(dt, p.tau_gaba_ms),
       v_next_mV_(n),
       dv_prev_mV_(n, 0.0),
-      dv_next_mV_(n) {
+      dv_next_mV_(n),
+      slow_(n) {
   params.validate();
   require_positive("dt_ms", dt);
+  nmda_block_table_ = VoltageTable(nmda_block);
   set_substeps(static_cast<int>(std::ceil(dt / kMaxSubstepMs - 1e-9)));
   ampa_fine_ = SynapseStep(dt / kFineSubsteps, p.tau_ampa_ms);
   nmda_fine_ = SynapseStep(dt / kFineSubsteps, p.tau_nmda_ms);
@@ -71,14 +73,48 @@ struct VnUpdate {
   double v, v_inf, rate_per_ms;
 };
 inline VnUpdate vn_update(const VnParams& p, double v, double ga, double gn, double gg,
-                          double v_block, double h_ms) {
-  const double gn_eff = gn * nmda_block(v_block);
+                          double block, double h_ms) {
+  const double gn_eff = gn * block;
   const double g_total = p.g_leak_nS + ga + gn_eff + gg;
   const double drive =
       p.g_leak_nS * p.e_leak_mV + ga * p.e_ampa_mV + gn_eff * p.e_nmda_mV + gg * p.e_gaba_mV;
   const double v_inf = drive / g_total;
   const double rate = g_total / p.c_pF;
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
+}
+
+// Cells for the slow path: refractory, or whose voltage may cross threshold in this step (it ends
+// above threshold, or ends within the margin of it on the way down: a maximum inside the step;
+// rising cells below threshold are done). Branch-free compaction.
+int vn_slow_cells(int n, double t_ms, double v_th, double margin,
+                  const double* __restrict refractory_until, const double* __restrict v0,
+                  const double* __restrict v1, const double* __restrict dv_last,
+                  int* __restrict slow) {
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    const bool refractory = refractory_until[i] > t_ms;
+    const double v_hi = v0[i] > v1[i] ? v0[i] : v1[i];
+    const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
+    slow[count] = i;
+    count += refractory | may_cross;
+  }
+  return count;
+}
+
+// One fast-path sub-step of every cell (the loop that must vectorise: raw restrict pointers and
+// the parameters by value): the NMDA block at the voltage extrapolated to the middle of the
+// sub-step from the previous sub-step's change dv.
+void vn_fast_substep(const VnParams p, const VoltageTableView block, int n, double hs, double fa,
+                     double fn, double fg, double* __restrict v_sub, double* __restrict dv_sub,
+                     const double* __restrict ga, const double* __restrict gn,
+                     const double* __restrict gg) {
+  for (int i = 0; i < n; ++i) {
+    const double v = v_sub[i];
+    const double v_block = v + 0.5 * dv_sub[i];
+    const double v1 = vn_update(p, v, ga[i] * fa, gn[i] * fn, gg[i] * fg, block.at(v_block), hs).v;
+    dv_sub[i] = v1 - v;
+    v_sub[i] = v1;
+  }
 }
 }  // namespace
 
@@ -92,20 +128,10 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // Sub-steps outside, cells inside, so that the cell loop vectorises.
   std::copy(v_mV.begin(), v_mV.end(), v_next_mV_.begin());
   std::copy(dv_prev_mV_.begin(), dv_prev_mV_.end(), dv_next_mV_.begin());
-  double* __restrict v_sub = v_next_mV_.data();
-  double* __restrict dv_sub = dv_next_mV_.data();
-  const double* __restrict ga = g_ampa_nS.data();
-  const double* __restrict gn = g_nmda_nS.data();
-  const double* __restrict gg = g_gaba_nS.data();
   double fa = ampa_sub_.average, fn = nmda_sub_.average, fg = gaba_sub_.average;
   for (int s = 0; s < substeps; ++s) {
-    for (int i = 0; i < n; ++i) {
-      const double v = v_sub[i];
-      const double v1 =
-          vn_update(p, v, ga[i] * fa, gn[i] * fn, gg[i] * fg, v + 0.5 * dv_sub[i], hs).v;
-      dv_sub[i] = v1 - v;
-      v_sub[i] = v1;
-    }
+    vn_fast_substep(p, nmda_block_table_.view(), n, hs, fa, fn, fg, v_next_mV_.data(),
+                    dv_next_mV_.data(), g_ampa_nS.data(), g_nmda_nS.data(), g_gaba_nS.data());
     fa *= ampa_sub_.decay;
     fn *= nmda_sub_.decay;
     fg *= gaba_sub_.decay;
@@ -115,18 +141,16 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // kFineSubsteps sub-steps, and a crossing is solved for exactly inside its sub-step. This is
   // the "bi-fixed" idea of the authors' simulator (fine steps only near threshold).
   const double t_end = t_ms + h;
-  for (int i = 0; i < n; ++i) {
+  const VoltageTableView block = nmda_block_table_.view();
+  const int slow_count =
+      vn_slow_cells(n, t_ms, p.v_threshold_mV, kCrossingMarginMv, refractory_until_ms.data(),
+                    v_mV.data(), v_next_mV_.data(), dv_next_mV_.data(), slow_.data());
+  // Every cell takes the fast path's result; the slow cells overwrite it.
+  v_mV.swap(v_next_mV_);
+  dv_prev_mV_.swap(dv_next_mV_);
+  for (int q = 0; q < slow_count; ++q) {
+    const int i = slow_[q];
     const bool refractory = refractory_until_ms[i] > t_ms;
-    // A crossing inside the step is possible if V ends above threshold, or if it ends near it
-    // on the way down (a maximum inside the step); rising cells below threshold are done.
-    const double v_hi = v_mV[i] > v_next_mV_[i] ? v_mV[i] : v_next_mV_[i];
-    const bool may_cross = v_next_mV_[i] >= p.v_threshold_mV ||
-                           (v_hi >= p.v_threshold_mV - kCrossingMarginMv && dv_next_mV_[i] < 0.0);
-    if (!refractory && !may_cross) {
-      v_mV[i] = v_next_mV_[i];
-      dv_prev_mV_[i] = dv_next_mV_[i];
-      continue;
-    }
     if (refractory_until_ms[i] >= t_end) {
       v_mV[i] = p.e_leak_mV;
       dv_prev_mV_[i] = 0.0;
@@ -135,7 +159,7 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
     // Integrate [segment_start, t_end] finely from the state at segment_start.
     const double segment_start = refractory ? refractory_until_ms[i] : t_ms;
     const double skip = segment_start - t_ms;
-    double v = refractory ? p.e_leak_mV : v_mV[i];
+    double v = refractory ? p.e_leak_mV : v_next_mV_[i];  // start-of-step V (swapped above)
     const bool whole_step = skip <= 0.0;
     double ga = g_ampa_nS[i], gn = g_nmda_nS[i], gg = g_gaba_nS[i];
     if (!whole_step) {
@@ -149,10 +173,10 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
     const SynapseStep sg = whole_step ? gaba_fine_ : synapse_step_fast(hf, p.tau_gaba_ms);
     const double fa = sa.average, fn = sn.average, fg = sg.average;
     const double da = sa.decay, dn = sn.decay, dg = sg.decay;
-    double slope = refractory ? 0.0 : dv_prev_mV_[i] * (hf / hs);
+    double slope = refractory ? 0.0 : dv_next_mV_[i] * (hf / hs);  // the previous step's
     bool fired = false;
     for (int s = 0; s < kFineSubsteps; ++s) {
-      const VnUpdate u = vn_update(p, v, ga * fa, gn * fn, gg * fg, v + 0.5 * slope, hf);
+      const VnUpdate u = vn_update(p, v, ga * fa, gn * fn, gg * fg, block.at(v + 0.5 * slope), hf);
       if (u.v >= p.v_threshold_mV) {
         const double t_spike =
             segment_start + s * hf +
@@ -183,7 +207,7 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
                           conductance_average_factor(rest, p.tau_nmda_ms),
                       g_gaba_nS[i] * exp_fast(-skip2 / p.tau_gaba_ms) *
                           conductance_average_factor(rest, p.tau_gaba_ms),
-                      p.e_leak_mV, rest)
+                      block.at(p.e_leak_mV), rest)
                 .v;
       }
     }

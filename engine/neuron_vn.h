@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "engine/fast_math.h"
+#include "engine/gate_table.h"
 #include "engine/membrane.h"
 
 namespace vorbench {
@@ -67,8 +68,10 @@ struct VnLayer {
   SynapseStep ampa_, nmda_, gaba_;                 // per step
   SynapseStep ampa_sub_, nmda_sub_, gaba_sub_;     // per fast-path sub-step
   SynapseStep ampa_fine_, nmda_fine_, gaba_fine_;  // per near-threshold sub-step
+  VoltageTable nmda_block_table_;                  // eq. (9) tabulated (engine/gate_table.h)
   std::vector<double> v_next_mV_;
   std::vector<double> dv_prev_mV_, dv_next_mV_;  // last sub-step's voltage change (predictor)
+  std::vector<int> slow_;                        // this step's cells on the slow path
 };
 
 }  // namespace vorbench
