@@ -111,6 +111,7 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
     }
   }
   in_spike_.reserve(n);
+  slow_.resize(n);
 }
 
 namespace {
@@ -124,7 +125,7 @@ inline IoUpdate io_update(const IoParams& p, double v, double ga, double gg, dou
   const double g_total = p.g_leak_nS + ga + gg + g_gap;
   const double drive = p.g_leak_nS * p.e_leak_mV + ga * p.e_ampa_mV + gg * p.e_gaba_mV + gap_drive;
   const double v_inf = drive / g_total;
-  const double rate = g_total / p.c_pF;
+  const double rate = g_total * (1.0 / p.c_pF);  // the inverse is loop-invariant: no division
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
@@ -162,6 +163,23 @@ void parabola_averages(int n, int k, int s, const double* __restrict pts, double
     const double* c = pts + (s + 1) * n;
     for (int i = 0; i < n; ++i) avg[i] = (-a[i] + 8 * b[i] + 5 * c[i]) / 12.0;
   }
+}
+// Cells for the slow path: inside or leaving a triangular spike (it ends after t_ms), or whose
+// voltage may cross threshold in this step (it ends above threshold, or ends within the margin
+// of it on the way down). Branch-free compaction.
+int io_slow_cells(int n, double t_ms, double spike_duration_ms, double v_th, double margin,
+                  const double* __restrict spike_start, const double* __restrict v_start,
+                  const double* __restrict v_last, const double* __restrict v_end,
+                  int* __restrict slow) {
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    const bool in_spike = spike_start[i] + spike_duration_ms > t_ms;
+    const double v_hi = v_start[i] > v_end[i] ? v_start[i] : v_end[i];
+    const bool may_cross = v_end[i] >= v_th || (v_hi >= v_th - margin && v_end[i] < v_last[i]);
+    slow[count] = i;
+    count += in_spike | may_cross;
+  }
+  return count;
 }
 }  // namespace
 
@@ -229,20 +247,14 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   const double* v_end = v_corr_.data() + k * n;
   step_spikes_.clear();
   std::copy(spike_start_ms.begin(), spike_start_ms.end(), prev_spike_start_ms_.begin());
-  for (int i = 0; i < n; ++i) {
-    const double spike_end = spike_start_ms[i] + p.spike_duration_ms;
-    if (spike_end >= t_end) {  // inside the triangle for the whole step
+  std::copy(v_end, v_end + n, v_mV.begin());  // the fast path's result; slow cells overwrite it
+  const int slow_count = io_slow_cells(n, t_ms, p.spike_duration_ms, p.v_threshold_mV,
+                                       kCrossingMarginMv, spike_start_ms.data(), v_corr_.data(),
+                                       v_corr_.data() + (k - 1) * n, v_end, slow_.data());
+  for (int q = 0; q < slow_count; ++q) {
+    const int i = slow_[q];
+    if (spike_start_ms[i] + p.spike_duration_ms >= t_end) {  // inside the triangle all step
       v_mV[i] = triangle_.voltage_mV(t_end - spike_start_ms[i]);
-      continue;
-    }
-    const bool leaving = spike_end > t_ms;
-    // A crossing is possible if V ends above threshold, or ends near it on the way down.
-    const double v_last = v_corr_[(k - 1) * n + i];
-    const double v_hi = v_corr_[i] > v_end[i] ? v_corr_[i] : v_end[i];
-    const bool may_cross = v_end[i] >= p.v_threshold_mV ||
-                           (v_hi >= p.v_threshold_mV - kCrossingMarginMv && v_end[i] < v_last);
-    if (!leaving && !may_cross) {
-      v_mV[i] = v_end[i];
       continue;
     }
     fine_step(i, t_ms);

@@ -73,6 +73,8 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
   m_map_ = TriangleGateMap(triangle_, pc_m_rates);
   ca_table_ = GateTable(pc_ca_rates, dt);
   m_table_ = GateTable(pc_m_rates, dt);
+  ca_fine_table_ = GateTable(pc_ca_rates, dt / kFineSubsteps);
+  m_fine_table_ = GateTable(pc_m_rates, dt / kFineSubsteps);
   near_batch_.resize(n);
 }
 
@@ -137,7 +139,7 @@ struct PcUpdate {
   const double drive = p.g_leak_mS_cm2 * p.e_leak_mV + g_ca * p.e_ca_mV + g_m * p.e_m_mV +
                        g_syn_e * p.e_ampa_mV + g_syn_i * p.e_gaba_mV;
   const double v_inf = drive / g_total;
-  const double rate = g_total / p.c_m_uF_cm2;
+  const double rate = g_total * (1.0 / p.c_m_uF_cm2);  // loop-invariant inverse: no division
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
@@ -328,6 +330,7 @@ namespace {
 // kFineSubsteps sub-steps of `count` gathered near-threshold cells, vectorised across the
 // cells. A cell that crosses keeps its crossing sub-step's start and end (crossed = 1, sub =
 // its index) and is frozen from then on; the others end the step in v, c, m.
+// The gate tables' decay is for one sub-step hf.
 void pc_near_substeps(const PcReducedParams p, const GateTableView ca, const GateTableView mt,
                       int count, double hf, double de, double di, double* __restrict v,
                       double* __restrict c, double* __restrict m, double* __restrict ge,
@@ -349,7 +352,7 @@ void pc_near_substeps(const PcReducedParams p, const GateTableView ca, const Gat
       m0[q] = cross_now ? m[q] : m0[q];
       sub[q] = cross_now ? s : sub[q];
       const double v_mean = 0.5 * (v[q] + u.v);
-      const double c1 = ca.relax(c[q], v_mean, hf), m1 = mt.relax(m[q], v_mean, hf);
+      const double c1 = ca.relax_fixed_step(c[q], v_mean), m1 = mt.relax_fixed_step(m[q], v_mean);
       const bool go_on = alive && !cross_now;
       v[q] = go_on ? u.v : v[q];
       c[q] = go_on ? c1 : c[q];
@@ -378,7 +381,7 @@ void PcReducedLayer::near_threshold(double t_ms, std::vector<int>* spiking,
     b.ge[q] = g_ampa_nS[i] * fe;
     b.gi[q] = g_gaba_nS[i] * fi;
   }
-  pc_near_substeps(p, ca_table_.view(), m_table_.view(), count, hf, ampa_fine_.decay,
+  pc_near_substeps(p, ca_fine_table_.view(), m_fine_table_.view(), count, hf, ampa_fine_.decay,
                    gaba_fine_.decay, b.v.data(), b.c.data(), b.m.data(), b.ge.data(), b.gi.data(),
                    b.crossed.data(), b.sub.data(), b.v0.data(), b.v1.data(), b.v_inf.data(),
                    b.rate.data(), b.c0.data(), b.m0.data(), kFineSubsteps);

@@ -97,7 +97,8 @@ struct PcReducedLayer {
   std::vector<double> sub_decay_ampa_, sub_decay_gaba_;
   TriangleSpike triangle_;
   TriangleGateMap ca_map_, m_map_;
-  GateTable ca_table_, m_table_;  // Ca and M gates, decay over one step
+  GateTable ca_table_, m_table_;            // Ca and M gates, decay over one step
+  GateTable ca_fine_table_, m_fine_table_;  // decay over one near-threshold sub-step
   double nS_to_mS_cm2_;
   std::vector<double> v_next_, c_next_, m_next_, v_sum_, dv_last_;
 

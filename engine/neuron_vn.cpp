@@ -79,7 +79,7 @@ inline VnUpdate vn_update(const VnParams& p, double v, double ga, double gn, dou
   const double drive =
       p.g_leak_nS * p.e_leak_mV + ga * p.e_ampa_mV + gn_eff * p.e_nmda_mV + gg * p.e_gaba_mV;
   const double v_inf = drive / g_total;
-  const double rate = g_total / p.c_pF;
+  const double rate = g_total * (1.0 / p.c_pF);  // the inverse is loop-invariant: no division
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
