@@ -110,6 +110,22 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
       padded_neighbour_[q * n + i] = real ? of_cell[i][q].second : i;
     }
   }
+  // Stencil form when the junctions join cells a fixed index distance apart (Table I's 5x5
+  // squares: distances 1 and 5): per distance o, the weight of the junction (i, i + o) or 0.
+  std::vector<int> distances;
+  for (const auto& j : junctions) distances.push_back(std::abs(j.b - j.a));
+  std::sort(distances.begin(), distances.end());
+  distances.erase(std::unique(distances.begin(), distances.end()), distances.end());
+  if (!junctions.empty() && static_cast<int>(distances.size()) <= kMaxStencilDistances) {
+    stencil_distance_ = distances;
+    stencil_w_nS_.assign(distances.size() * n, 0.0);
+    for (const auto& j : junctions) {
+      const int o = std::abs(j.b - j.a), low = std::min(j.a, j.b);
+      const auto d = std::lower_bound(distances.begin(), distances.end(), o) - distances.begin();
+      stencil_w_nS_[d * n + low] += j.w_nS;  // eq. (11) is linear in w: repeats add up
+    }
+    stencil_g_nS_.resize(n);
+  }
   in_spike_.reserve(n);
   slow_.resize(n);
 }
@@ -133,7 +149,7 @@ inline IoUpdate io_update(const IoParams& p, double v, double ga, double gg, dou
 // g (v_other - v) with g = w (0.6 exp(-(v_other - v)^2 / 50^2) + 0.4).
 inline double junction_conductance_nS(double w_nS, double v, double v_other) {
   const double d = v_other - v;
-  return w_nS * (0.6 * exp_fast(-d * d / 2500.0) + 0.4);
+  return w_nS * (0.6 * exp_fast(-d * d * (1.0 / 2500.0)) + 0.4);  // 50^2 mV^2; no division
 }
 void junction_conductances(int count, const int* __restrict a, const int* __restrict b,
                            const double* __restrict w_nS, const double* __restrict v,
@@ -164,6 +180,23 @@ void parabola_averages(int n, int k, int s, const double* __restrict pts, double
     for (int i = 0; i < n; ++i) avg[i] = (-a[i] + 8 * b[i] + 5 * c[i]) / 12.0;
   }
 }
+// All junctions (i, i + o) of one index distance o, with weight w_nS[i] (0 where there is none):
+// g_gap and gap_drive of both cells.
+void add_junction_distance(int n, int o, const double* __restrict w_nS, const double* __restrict v,
+                           double* __restrict g_nS, double* __restrict g_gap,
+                           double* __restrict gap_drive) {
+  const int pairs = n - o;
+  for (int i = 0; i < pairs; ++i) g_nS[i] = junction_conductance_nS(w_nS[i], v[i], v[i + o]);
+  for (int i = 0; i < pairs; ++i) {  // cell i, neighbour i + o
+    g_gap[i] += g_nS[i];
+    gap_drive[i] += g_nS[i] * v[i + o];
+  }
+  for (int i = 0; i < pairs; ++i) {  // cell i + o, neighbour i
+    g_gap[i + o] += g_nS[i];
+    gap_drive[i + o] += g_nS[i] * v[i];
+  }
+}
+
 // Cells for the slow path: inside or leaving a triangular spike (it ends after t_ms), or whose
 // voltage may cross threshold in this step (it ends above threshold, or ends within the margin
 // of it on the way down). Branch-free compaction.
@@ -187,9 +220,17 @@ void IoLayer::accumulate_coupling(const double* v) {
   std::fill(g_gap_nS_.begin(), g_gap_nS_.end(), 0.0);
   std::fill(gap_drive_.begin(), gap_drive_.end(), 0.0);
   if (!gap_junctions_enabled) return;
+  const int n = size(), count = static_cast<int>(junctions.size());
+  if (!stencil_distance_.empty()) {
+    // Per distance o: the conductance of junction (i, i + o) once, then into both cells, all
+    // with contiguous loads (no gather).
+    for (std::size_t d = 0; d < stencil_distance_.size(); ++d)
+      add_junction_distance(n, stencil_distance_[d], stencil_w_nS_.data() + d * n, v,
+                            stencil_g_nS_.data(), g_gap_nS_.data(), gap_drive_.data());
+    return;
+  }
   // Conductances once per junction (eq. 11 is symmetric in the two cells), then each cell
   // gathers from its junctions: no scatter.
-  const int n = size(), count = static_cast<int>(junctions.size());
   junction_conductances(count, junction_a_.data(), junction_b_.data(), junction_w_nS_.data(), v,
                         junction_g_nS_.data());
   for (int q = 0; q < max_degree_; ++q)

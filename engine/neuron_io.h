@@ -96,6 +96,10 @@ struct IoLayer {
   // gathers its coupling in a vectorised loop (no scatter).
   int max_degree_ = 0;
   std::vector<int> padded_junction_, padded_neighbour_;
+  // The same junctions by index distance, when there are few distances (no gathers at all).
+  static constexpr int kMaxStencilDistances = 4;
+  std::vector<int> stencil_distance_;
+  std::vector<double> stencil_w_nS_, stencil_g_nS_;  // weight of (i, i + o) at d * n + i
   std::vector<int> neighbour_begin_, neighbours_;
   std::vector<double> neighbour_w_nS_;
 };

@@ -155,6 +155,41 @@ TEST(NeuronReference, IoRadialCornersMatchRk4AtDefaultStep) {
   check_io_network<4>({{0, 1, 3.0}, {0, 2, 3.0}, {0, 3, 3.0}}, "IO 4 cells, GJ 3 nS, dt 0.25 ms");
 }
 
+TEST(GapJunction, BothCouplingPathsInjectEquation11) {
+  // The layer sums the junctions by index distance when there are few distances, and gathers
+  // them per cell otherwise. For both, a very short step from unequal voltages: C dV/dt of each
+  // cell minus its leak current must be the sum of eq. (11) over its junctions.
+  IoParams p;
+  const double dt = 1e-5;
+  const std::vector<GapJunction> few = {{0, 1, 3.0}, {1, 2, 2.0}, {2, 3, 3.0},
+                                        {0, 4, 1.5}, {4, 5, 3.0}, {3, 7, 3.0}};
+  const std::vector<GapJunction> many = {{0, 1, 3.0}, {0, 2, 2.0}, {0, 3, 3.0}, {1, 5, 1.5},
+                                         {2, 7, 3.0}, {1, 7, 2.5}, {4, 6, 3.0}};
+  Rng rng(17);
+  for (const auto* junctions : {&few, &many}) {
+    for (int trial = 0; trial < 20; ++trial) {
+      IoLayer layer(p, 8, dt, *junctions);
+      std::vector<double> v0(8);
+      for (double& v : v0) v = -85.0 + 33.0 * rng.uniform();  // below threshold
+      layer.v_mV = v0;
+      std::vector<int> idx;
+      std::vector<double> times;
+      layer.step(0.0, &idx, &times);
+      for (int c = 0; c < 8; ++c) {
+        double expected = 0.0;
+        for (const auto& j : *junctions) {
+          if (j.a == c) expected += gap_junction_current_pA(j.w_nS, v0[c], v0[j.b]);
+          if (j.b == c) expected += gap_junction_current_pA(j.w_nS, v0[c], v0[j.a]);
+        }
+        const double measured =
+            p.c_pF * (layer.v_mV[c] - v0[c]) / dt - p.g_leak_nS * (p.e_leak_mV - v0[c]);
+        EXPECT_NEAR(measured, expected, 1e-3 * (1 + std::fabs(expected)))
+            << (junctions == &few ? "by distance" : "general") << ", cell " << c;
+      }
+    }
+  }
+}
+
 // ---------------------------------------------------------------- PC reduced
 std::vector<InputEvent> pc_inputs(int cells, double dt_ms, std::uint64_t seed) {
   Rng rng(seed);
