@@ -128,6 +128,7 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
   }
   in_spike_.reserve(n);
   slow_.resize(n);
+  slow_flag_.resize(n);
 }
 
 namespace {
@@ -203,14 +204,17 @@ void add_junction_distance(int n, int o, const double* __restrict w_nS, const do
 int io_slow_cells(int n, double t_ms, double spike_duration_ms, double v_th, double margin,
                   const double* __restrict spike_start, const double* __restrict v_start,
                   const double* __restrict v_last, const double* __restrict v_end,
-                  int* __restrict slow) {
-  int count = 0;
-  for (int i = 0; i < n; ++i) {
+                  int* __restrict flag, int* __restrict slow) {
+  for (int i = 0; i < n; ++i) {  // vectorised
     const bool in_spike = spike_start[i] + spike_duration_ms > t_ms;
     const double v_hi = v_start[i] > v_end[i] ? v_start[i] : v_end[i];
     const bool may_cross = v_end[i] >= v_th || (v_hi >= v_th - margin && v_end[i] < v_last[i]);
+    flag[i] = in_spike | may_cross;
+  }
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
     slow[count] = i;
-    count += in_spike | may_cross;
+    count += flag[i];
   }
   return count;
 }
@@ -289,9 +293,9 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   step_spikes_.clear();
   std::copy(spike_start_ms.begin(), spike_start_ms.end(), prev_spike_start_ms_.begin());
   std::copy(v_end, v_end + n, v_mV.begin());  // the fast path's result; slow cells overwrite it
-  const int slow_count = io_slow_cells(n, t_ms, p.spike_duration_ms, p.v_threshold_mV,
-                                       kCrossingMarginMv, spike_start_ms.data(), v_corr_.data(),
-                                       v_corr_.data() + (k - 1) * n, v_end, slow_.data());
+  const int slow_count = io_slow_cells(
+      n, t_ms, p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv, spike_start_ms.data(),
+      v_corr_.data(), v_corr_.data() + (k - 1) * n, v_end, slow_flag_.data(), slow_.data());
   for (int q = 0; q < slow_count; ++q) {
     const int i = slow_[q];
     if (spike_start_ms[i] + p.spike_duration_ms >= t_end) {  // inside the triangle all step

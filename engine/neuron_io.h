@@ -85,8 +85,9 @@ struct IoLayer {
   std::vector<double> prev_spike_start_ms_;          // before this step's fine path
   std::vector<std::pair<int, double>> step_spikes_;  // spikes of the current step
   std::vector<int> redo_;
-  std::vector<int> slow_;      // this step's cells on the slow path
-  std::vector<int> in_spike_;  // cells inside (or leaving) a triangular spike in this step
+  std::vector<int> slow_;       // this step's cells on the slow path
+  std::vector<int> slow_flag_;  // per cell: 1 if on the slow path this step
+  std::vector<int> in_spike_;   // cells inside (or leaving) a triangular spike in this step
   // The junctions as arrays (their conductances are computed once per evaluation, in a
   // vectorised loop), plus a last entry of conductance 0 for padding.
   std::vector<int> junction_a_, junction_b_;

@@ -50,9 +50,8 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
       m_next_(n),
       v_sum_(n),
       dv_last_(n),
-      inside_(n),
-      leaving_(n),
-      near_(n) {
+      slow_(n),
+      slow_flag_(n) {
   params.validate();
   require_positive("dt_ms", dt);
   const GateRates rc = pc_ca_rates(p.e_leak_mV), rm = pc_m_rates(p.e_leak_mV);
@@ -76,6 +75,9 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
   ca_fine_table_ = GateTable(pc_ca_rates, dt / kFineSubsteps);
   m_fine_table_ = GateTable(pc_m_rates, dt / kFineSubsteps);
   near_batch_.resize(n);
+  inside_.reserve(n);
+  leaving_.reserve(n);
+  near_.reserve(n);
 }
 
 void PcReducedLayer::NearBatch::resize(int n) {
@@ -165,30 +167,23 @@ void pc_gate_step(const GateTableView gate, int n, double inv_k, const double* _
   for (int i = 0; i < n; ++i) x_out[i] = gate.relax_fixed_step(x_in[i], v_sum[i] * inv_k);
 }
 
-// This step's slow cells by kind: inside a triangular spike for the whole step, leaving one
-// (it ends inside the step), or near threshold (between spikes, and V ends above threshold or
-// within the margin of it on the way down). Branch-free, compacted into three lists.
-struct SlowCounts {
-  int inside = 0, leaving = 0, near = 0;
-};
-SlowCounts pc_slow_cells(int n, double t_ms, double t_end, double spike_duration_ms, double v_th,
-                         double margin, const double* __restrict spike_start,
-                         const double* __restrict v0, const double* __restrict v1,
-                         const double* __restrict dv_last, int* __restrict inside,
-                         int* __restrict leaving, int* __restrict near) {
-  SlowCounts count;
-  for (int i = 0; i < n; ++i) {  // every list takes i, only the one of its kind keeps it
-    const double spike_end = spike_start[i] + spike_duration_ms;
-    const bool whole = spike_end >= t_end;
-    const bool leave = !whole && spike_end > t_ms;
+// This step's slow cells: inside or leaving a triangular spike (it ends after t_ms), or near
+// threshold (V ends above threshold, or within the margin of it on the way down). Flags
+// vectorised, then a branch-free compaction into one list; the step sorts them by kind.
+int pc_slow_cells(int n, double t_ms, double spike_duration_ms, double v_th, double margin,
+                  const double* __restrict spike_start, const double* __restrict v0,
+                  const double* __restrict v1, const double* __restrict dv_last,
+                  int* __restrict flag, int* __restrict slow) {
+  for (int i = 0; i < n; ++i) {  // vectorised
     const double v_hi = v0[i] > v1[i] ? v0[i] : v1[i];
+    const bool in_spike = spike_start[i] + spike_duration_ms > t_ms;
     const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
-    inside[count.inside] = i;
-    count.inside += whole;
-    leaving[count.leaving] = i;
-    count.leaving += leave;
-    near[count.near] = i;
-    count.near += !whole && !leave && may_cross;
+    flag[i] = in_spike | may_cross;
+  }
+  int count = 0;
+  for (int i = 0; i < n; ++i) {  // branch-free compaction
+    slow[count] = i;
+    count += flag[i];
   }
   return count;
 }
@@ -224,19 +219,20 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
   // Slow paths: cells inside a triangular spike (gates advanced by the exact triangle map),
   // leaving one, or near threshold (re-integrated with kFineSubsteps sub-steps, the crossing
   // solved for exactly inside its sub-step).
-  const SlowCounts count =
-      pc_slow_cells(n, t_ms, t_end, p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv,
-                    spike_start_ms.data(), v_mV.data(), v_next_.data(), dv_last_.data(),
-                    inside_.data(), leaving_.data(), near_.data());
-  inside_.resize(count.inside);
-  leaving_.resize(count.leaving);
-  near_.resize(count.near);
+  const int slow_count = pc_slow_cells(
+      n, t_ms, p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv, spike_start_ms.data(),
+      v_mV.data(), v_next_.data(), dv_last_.data(), slow_flag_.data(), slow_.data());
+  inside_.clear();
+  leaving_.clear();
+  near_.clear();
+  for (int q = 0; q < slow_count; ++q) {
+    const int i = slow_[q];
+    const double spike_end = spike_start_ms[i] + p.spike_duration_ms;
+    (spike_end >= t_end ? inside_ : spike_end > t_ms ? leaving_ : near_).push_back(i);
+  }
   inside_spike(t_end);
   leaving_spike(t_ms, spiking, spike_times_ms);
   near_threshold(t_ms, spiking, spike_times_ms);
-  inside_.resize(n);
-  leaving_.resize(n);
-  near_.resize(n);
   v_mV.swap(v_next_);
   c.swap(c_next_);
   m.swap(m_next_);

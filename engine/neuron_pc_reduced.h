@@ -112,7 +112,8 @@ struct PcReducedLayer {
   void start_spike(int i, double t_spike, double ts, double v_before, double c_before,
                    double m_before, double t_end, std::vector<int>* spiking,
                    std::vector<double>* spike_times_ms);
-  std::vector<int> inside_, leaving_, near_;  // this step's slow cells by kind
+  std::vector<int> slow_, slow_flag_;         // this step's slow cells (and a flag per cell)
+  std::vector<int> inside_, leaving_, near_;  // the same by kind
   // Near-threshold cells gathered (structure of arrays) so that their fine sub-steps vectorise.
   struct NearBatch {
     std::vector<double> v, c, m, ge, gi;              // running state

@@ -48,7 +48,8 @@ VnLayer::VnLayer(const VnParams& p, int n, double dt)
       v_next_mV_(n),
       dv_prev_mV_(n, 0.0),
       dv_next_mV_(n),
-      slow_(n) {
+      slow_(n),
+      slow_flag_(n) {
   params.validate();
   require_positive("dt_ms", dt);
   nmda_block_table_ = VoltageTable(nmda_block);
@@ -89,14 +90,17 @@ inline VnUpdate vn_update(const VnParams& p, double v, double ga, double gn, dou
 int vn_slow_cells(int n, double t_ms, double v_th, double margin,
                   const double* __restrict refractory_until, const double* __restrict v0,
                   const double* __restrict v1, const double* __restrict dv_last,
-                  int* __restrict slow) {
-  int count = 0;
-  for (int i = 0; i < n; ++i) {
+                  int* __restrict flag, int* __restrict slow) {
+  for (int i = 0; i < n; ++i) {  // vectorised
     const bool refractory = refractory_until[i] > t_ms;
     const double v_hi = v0[i] > v1[i] ? v0[i] : v1[i];
     const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
+    flag[i] = refractory | may_cross;
+  }
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
     slow[count] = i;
-    count += refractory | may_cross;
+    count += flag[i];
   }
   return count;
 }
@@ -142,9 +146,9 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // the "bi-fixed" idea of the authors' simulator (fine steps only near threshold).
   const double t_end = t_ms + h;
   const VoltageTableView block = nmda_block_table_.view();
-  const int slow_count =
-      vn_slow_cells(n, t_ms, p.v_threshold_mV, kCrossingMarginMv, refractory_until_ms.data(),
-                    v_mV.data(), v_next_mV_.data(), dv_next_mV_.data(), slow_.data());
+  const int slow_count = vn_slow_cells(n, t_ms, p.v_threshold_mV, kCrossingMarginMv,
+                                       refractory_until_ms.data(), v_mV.data(), v_next_mV_.data(),
+                                       dv_next_mV_.data(), slow_flag_.data(), slow_.data());
   // Every cell takes the fast path's result; the slow cells overwrite it.
   v_mV.swap(v_next_mV_);
   dv_prev_mV_.swap(dv_next_mV_);

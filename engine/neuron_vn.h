@@ -72,6 +72,7 @@ struct VnLayer {
   std::vector<double> v_next_mV_;
   std::vector<double> dv_prev_mV_, dv_next_mV_;  // last sub-step's voltage change (predictor)
   std::vector<int> slow_;                        // this step's cells on the slow path
+  std::vector<int> slow_flag_;                   // per cell: 1 if on the slow path this step
 };
 
 }  // namespace vorbench
