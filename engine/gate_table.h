@@ -22,6 +22,12 @@ struct GateAt {
   double x0, rate_per_ms, decay;
 };
 
+// A voltage's place on a table grid: interval k, fraction u in [0, 1].
+struct GridPoint {
+  int k;
+  double u;
+};
+
 // Raw view of a GateTable for the vectorised cell loops (no bounds checks, no aliasing).
 struct GateTableView {
   const double* __restrict x0;
@@ -36,14 +42,20 @@ struct GateTableView {
     return {x0[k] + u * (x0[k + 1] - x0[k]), rate[k] + u * (rate[k + 1] - rate[k]),
             decay[k] + u * (decay[k + 1] - decay[k])};
   }
-  // x relaxed over the table's own step h at the fixed voltage v: x0 + (x - x0) decay.
-  [[gnu::always_inline]] double relax_fixed_step(double x, double v_mV) const {
+  [[gnu::always_inline]] GridPoint locate(double v_mV) const {
     const double pos = std::min(std::max((v_mV - v_min_mV) * per_mV, 0.0), last);
     const int k = static_cast<int>(pos);
-    const double u = pos - k;
-    const double x_inf = x0[k] + u * (x0[k + 1] - x0[k]);
-    const double d = decay[k] + u * (decay[k + 1] - decay[k]);
+    return {k, pos - k};
+  }
+  // x relaxed over the table's own step h at the fixed voltage v: x0 + (x - x0) decay. The
+  // GridPoint form serves several tables on the same grid (GateTable::same_grid).
+  [[gnu::always_inline]] double relax_fixed_step(double x, GridPoint g) const {
+    const double x_inf = x0[g.k] + g.u * (x0[g.k + 1] - x0[g.k]);
+    const double d = decay[g.k] + g.u * (decay[g.k + 1] - decay[g.k]);
     return x_inf + (x - x_inf) * d;
+  }
+  [[gnu::always_inline]] double relax_fixed_step(double x, double v_mV) const {
+    return relax_fixed_step(x, locate(v_mV));
   }
   // x relaxed over any h_ms at the fixed voltage v: x0 + (x - x0) exp(-h rate).
   [[gnu::always_inline]] double relax(double x, double v_mV, double h_ms) const {
@@ -74,6 +86,9 @@ class GateTable {
   }
   GateTableView view() const {
     return {x0_.data(), rate_.data(), decay_.data(), v_min_mV_, per_mV_, last_};
+  }
+  bool same_grid(const GateTable& other) const {
+    return v_min_mV_ == other.v_min_mV_ && per_mV_ == other.per_mV_ && last_ == other.last_;
   }
 
  private:

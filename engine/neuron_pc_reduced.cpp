@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "engine/fast_math.h"
 #include "engine/param_registry.h"
@@ -74,6 +75,8 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
   m_table_ = GateTable(pc_m_rates, dt);
   ca_fine_table_ = GateTable(pc_ca_rates, dt / kFineSubsteps);
   m_fine_table_ = GateTable(pc_m_rates, dt / kFineSubsteps);
+  if (!ca_table_.same_grid(m_table_) || !ca_fine_table_.same_grid(m_fine_table_))
+    throw std::logic_error("PC gate tables must share one voltage grid");
   near_batch_.resize(n);
   inside_.reserve(n);
   leaving_.reserve(n);
@@ -160,11 +163,17 @@ void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, doubl
   }
 }
 
-// A gate of every cell relaxed over the whole step at the step's mean voltage (the table's
-// decay is for one step).
-void pc_gate_step(const GateTableView gate, int n, double inv_k, const double* __restrict x_in,
-                  const double* __restrict v_sum, double* __restrict x_out) {
-  for (int i = 0; i < n; ++i) x_out[i] = gate.relax_fixed_step(x_in[i], v_sum[i] * inv_k);
+// Both gates of every cell relaxed over the whole step at the step's mean voltage (the tables'
+// decay is for one step; they share one grid, so the voltage is located once).
+void pc_gates_step(const GateTableView ca, const GateTableView mt, int n, double inv_k,
+                   const double* __restrict c_in, const double* __restrict m_in,
+                   const double* __restrict v_sum, double* __restrict c_out,
+                   double* __restrict m_out) {
+  for (int i = 0; i < n; ++i) {
+    const GridPoint g = ca.locate(v_sum[i] * inv_k);
+    c_out[i] = ca.relax_fixed_step(c_in[i], g);
+    m_out[i] = mt.relax_fixed_step(m_in[i], g);
+  }
 }
 
 // This step's slow cells: inside or leaving a triangular spike (it ends after t_ms), or near
@@ -214,8 +223,8 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
                     v_sum_.data(), dv_last_.data(), c.data(), m.data(), g_ampa_nS.data(),
                     g_gaba_nS.data());
   }
-  pc_gate_step(ca_step, n, 1.0 / k, c.data(), v_sum_.data(), c_next_.data());
-  pc_gate_step(m_step, n, 1.0 / k, m.data(), v_sum_.data(), m_next_.data());
+  pc_gates_step(ca_step, m_step, n, 1.0 / k, c.data(), m.data(), v_sum_.data(), c_next_.data(),
+                m_next_.data());
   // Slow paths: cells inside a triangular spike (gates advanced by the exact triangle map),
   // leaving one, or near threshold (re-integrated with kFineSubsteps sub-steps, the crossing
   // solved for exactly inside its sub-step).
@@ -348,7 +357,8 @@ void pc_near_substeps(const PcReducedParams p, const GateTableView ca, const Gat
       m0[q] = cross_now ? m[q] : m0[q];
       sub[q] = cross_now ? s : sub[q];
       const double v_mean = 0.5 * (v[q] + u.v);
-      const double c1 = ca.relax_fixed_step(c[q], v_mean), m1 = mt.relax_fixed_step(m[q], v_mean);
+      const GridPoint g = ca.locate(v_mean);
+      const double c1 = ca.relax_fixed_step(c[q], g), m1 = mt.relax_fixed_step(m[q], g);
       const bool go_on = alive && !cross_now;
       v[q] = go_on ? u.v : v[q];
       c[q] = go_on ? c1 : c[q];
