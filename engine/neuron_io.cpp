@@ -188,13 +188,21 @@ void add_junction_distance(int n, int o, const double* __restrict w_nS, const do
                            double* __restrict gap_drive) {
   const int pairs = n - o;
   for (int i = 0; i < pairs; ++i) g_nS[i] = junction_conductance_nS(w_nS[i], v[i], v[i + o]);
-  for (int i = 0; i < pairs; ++i) {  // cell i, neighbour i + o
+  // Cell i gets junction (i, i + o) for i < pairs and junction (i - o, i) for i >= o; each cell
+  // is written once (two passes over overlapping, shifted ranges would stall on store
+  // forwarding).
+  const int both_from = std::min(o, pairs);
+  for (int i = 0; i < both_from; ++i) {
     g_gap[i] += g_nS[i];
     gap_drive[i] += g_nS[i] * v[i + o];
   }
-  for (int i = 0; i < pairs; ++i) {  // cell i + o, neighbour i
-    g_gap[i + o] += g_nS[i];
-    gap_drive[i + o] += g_nS[i] * v[i];
+  for (int i = both_from; i < pairs; ++i) {
+    g_gap[i] += g_nS[i] + g_nS[i - o];
+    gap_drive[i] += g_nS[i] * v[i + o] + g_nS[i - o] * v[i - o];
+  }
+  for (int i = std::max(pairs, o); i < n; ++i) {
+    g_gap[i] += g_nS[i - o];
+    gap_drive[i] += g_nS[i - o] * v[i - o];
   }
 }
 
