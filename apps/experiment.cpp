@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "apps/run_files.h"
 #include "apps/scenario.h"
 #include "engine/atomic_file.h"
 #include "vision/movie.h"
@@ -24,49 +25,6 @@ ParamRegistry make_registry(ExperimentConfig* config) {
 }
 
 namespace {
-
-std::string fmt(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
-std::string json_number(double v) { return std::isfinite(v) ? fmt(v) : "null"; }
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-      continue;
-    }
-    out += c;
-  }
-  return out + "\"";
-}
-
-// `slips` (mean |slip| by optical flow per trial, NaN when not measured) adds a last column.
-std::string trials_csv(const std::vector<TrialSummary>& rows, const std::vector<double>* slips) {
-  std::ostringstream os;
-  os << "trial,mae_deg_s,gain,phase_deg,cf_rate_hz,pc_rate_hz,vn_rate_hz,mean_pfpc_nS,"
-        "mean_mfvn_nS"
-     << (slips ? ",slip_flow_deg_s" : "") << "\n";
-  for (size_t n = 0; n < rows.size(); ++n) {
-    const auto& r = rows[n];
-    os << r.trial << ',' << fmt(r.mae_deg_s) << ',' << fmt(r.gain) << ',' << fmt(r.phase_deg)
-       << ',' << fmt(r.cf_rate_hz) << ',' << fmt(r.pc_rate_hz) << ',' << fmt(r.vn_rate_hz) << ','
-       << fmt(r.mean_pfpc_nS) << ',' << fmt(r.mean_mfvn_nS);
-    if (slips) {
-      os << ',';
-      if (n < slips->size() && std::isfinite((*slips)[n])) os << fmt((*slips)[n]);
-    }
-    os << '\n';
-  }
-  return os.str();
-}
 
 // Optical flow on the eye camera during a run: which trials are measured, the per-trial slip,
 // and the first/last-trial movie.
@@ -178,22 +136,12 @@ class RunVision {
   std::vector<cv::Mat> first_frames_, last_frames_;
 };
 
-std::string trace_csv(const TrialTrace& t) {
-  std::ostringstream os;
-  os << "t_s,head_vel_deg_s,eye_vel_deg_s,error_deg_s,cerebellar_output_deg_s,io_ag_input,"
-        "io_ant_input\n";
-  for (size_t k = 0; k < t.t_s.size(); ++k)
-    os << fmt(t.t_s[k]) << ',' << fmt(t.head_vel_deg_s[k]) << ',' << fmt(t.eye_vel_deg_s[k]) << ','
-       << fmt(t.error_deg_s[k]) << ',' << fmt(t.output_deg_s[k]) << ',' << fmt(t.io_ag_input[k])
-       << ',' << fmt(t.io_ant_input[k]) << '\n';
-  return os.str();
-}
-
 std::string spikes_csv(const std::vector<SpikeEvent>& events) {
   std::ostringstream os;
   os << "t_s,population,neuron\n";
   for (const auto& e : events)
-    os << fmt(e.t_ms * 1e-3) << ',' << population_name(e.population) << ',' << e.neuron << '\n';
+    os << format_number(e.t_ms * 1e-3) << ',' << population_name(e.population) << ',' << e.neuron
+       << '\n';
   return os.str();
 }
 
@@ -201,7 +149,8 @@ std::string realtime_csv(const SupervisorLog& log) {
   std::ostringstream os;
   os << "wall_s,st_net_minus_rt_ms,level,speed\n";
   for (const auto& s : log.samples)
-    os << fmt(s.wall_s) << ',' << fmt(s.gap_ms) << ',' << s.level << ',' << fmt(s.speed) << '\n';
+    os << format_number(s.wall_s) << ',' << format_number(s.gap_ms) << ',' << s.level << ','
+       << format_number(s.speed) << '\n';
   return os.str();
 }
 
@@ -213,17 +162,24 @@ std::string trial_json(const TrialSummary& s) {
 
 }  // namespace
 
-bool make_figures(const std::string& source_dir, const std::string& dir, bool batch,
-                  std::string* message) {
-  const std::string script =
-      (fs::path(source_dir) / "results" / (batch ? "plot_batch.py" : "plot_run.py")).string();
+bool run_results_script(const std::string& source_dir, const std::string& script_name,
+                        const std::vector<std::string>& args, std::string* message) {
+  const std::string script = (fs::path(source_dir) / "results" / script_name).string();
   if (!fs::exists(script)) {
     *message = "plotting script " + script + " not found";
     return false;
   }
   // Debian's interpreter, which has python3-matplotlib (another python3 may come first on PATH).
   const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  const std::string cmd = python + " '" + script + "' '" + dir + "' 2>&1";
+  auto quoted = [](const std::string& s) {
+    std::string q = "'";
+    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+  };
+  std::string cmd = python;
+  for (const std::string* part : {&script}) cmd.append(1, ' ').append(quoted(*part));
+  for (const auto& a : args) cmd.append(1, ' ').append(quoted(a));
+  cmd.append(" 2>&1");
   FILE* pipe = ::popen(cmd.c_str(), "r");
   if (!pipe) {
     *message = "cannot run " + python;
@@ -233,11 +189,16 @@ bool make_figures(const std::string& source_dir, const std::string& dir, bool ba
   char buf[512];
   while (std::fgets(buf, sizeof buf, pipe)) out += buf;
   const int status = ::pclose(pipe);
-  if (status != 0) {
-    *message = "figures for " + dir + " failed: " + out;
-    return false;
-  }
-  return true;
+  *message = out;
+  return status == 0;
+}
+
+bool make_figures(const std::string& source_dir, const std::string& dir, bool batch,
+                  std::string* message) {
+  if (run_results_script(source_dir, batch ? "plot_batch.py" : "plot_run.py", {dir}, message))
+    return true;
+  *message = "figures for " + dir + " failed: " + *message;
+  return false;
 }
 
 RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
@@ -363,11 +324,11 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
       try {
         write_file_atomically((fs::path(result.out_dir) / "trials.csv").string(),
                               trials_csv(rows, nullptr));
-        write_file_atomically((fs::path(result.out_dir) / "summary.json").string(),
-                              "{\n  \"schema_version\": 1,\n  \"scenario\": " +
-                                  json_string(result.scenario) + ",\n  \"trials_done\": " +
-                                  std::to_string(rows.size()) +
-                                  ",\n  \"error\": " + json_string(result.error) + "\n}\n");
+        write_file_atomically(
+            (fs::path(result.out_dir) / "summary.json").string(),
+            "{\n  \"schema_version\": 1,\n  \"scenario\": " + json_string(result.scenario) +
+                ",\n  \"trials_done\": " + std::to_string(rows.size()) +
+                ",\n  \"error\": " + json_string(result.error) + "\n}\n");
       } catch (const std::exception&) {
       }
     }

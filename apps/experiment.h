@@ -65,4 +65,9 @@ ParamRegistry make_registry(ExperimentConfig* config);
 bool make_figures(const std::string& source_dir, const std::string& dir, bool batch,
                   std::string* message);
 
+// Runs results/<script_name> with Debian's /usr/bin/python3 and `args`; `message` receives its
+// output (stdout and stderr). Returns false when it cannot run or exits non-zero.
+bool run_results_script(const std::string& source_dir, const std::string& script_name,
+                        const std::vector<std::string>& args, std::string* message);
+
 }  // namespace vorbench::app

@@ -197,6 +197,17 @@ def save_figure(fig, path, dpi=110):
             os.remove(tmp)
 
 
+def finish_figure(fig, path, title, fontsize=10):
+    """Titles, lays out, saves (atomically) and closes a figure."""
+    fig.suptitle(title, fontsize=fontsize)
+    fig.tight_layout()
+    save_figure(fig, path)
+    fig.clf()
+    import matplotlib.pyplot
+
+    matplotlib.pyplot.close(fig)
+
+
 def write_text(path, text):
     tmp = _atomic_target(path)
     try:

@@ -1,0 +1,355 @@
+// `vorbench compare` (apps/compare.h): a run against itself, runs with a known injected gain
+// error, delay and weight offset (synthetic, analytic), two real runs of the same seed, and the
+// messages for bad input.
+#include "apps/compare.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "apps/experiment.h"
+#include "tests/apps/synthetic_run.h"
+
+namespace vorbench::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CompareTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("vorbench_compare_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string dir(const std::string& name) const { return (dir_ / name).string(); }
+  std::string error_of(const std::string& a, const std::string& b, CompareOptions o = {}) {
+    try {
+      compare_run_dirs(a, b, o);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  }
+  static void rewrite(const std::string& path, const std::string& text) {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
+  }
+  static std::string slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  fs::path dir_;
+};
+
+TEST_F(CompareTest, ARunComparedWithItselfHasNoDifferences) {
+  test::SyntheticRun run;
+  run.write(dir("a"));
+  const Comparison c = compare_run_dirs(dir("a"), dir("a"), {});
+  EXPECT_FALSE(c.partial);
+  ASSERT_EQ(c.trials.size(), 12u);
+  for (const DiffStats* s : {&c.mae, &c.gain, &c.phase, &c.cf_rate}) {
+    EXPECT_EQ(s->n, 12);
+    EXPECT_EQ(s->mean, 0.0);
+    EXPECT_EQ(s->std, 0.0);
+    EXPECT_EQ(s->max_abs, 0.0);
+  }
+  EXPECT_EQ(c.pfpc.end.mean, 0.0);
+  EXPECT_EQ(c.pfpc.end.std, 0.0);
+  EXPECT_EQ(c.mfvn.end.std, 0.0);
+  ASSERT_TRUE(c.trace.available);
+  EXPECT_EQ(c.trace.head_lag_ms, 0.0);
+  EXPECT_EQ(c.trace.eye_lag_ms, 0.0);
+  EXPECT_EQ(c.trace.rms_eye_deg_s, 0.0);
+  EXPECT_DOUBLE_EQ(c.trace.eye_amplitude_ratio, 1.0);
+  EXPECT_TRUE(c.all_pass());
+  for (const Verdict& v : c.verdicts) EXPECT_EQ(v.status, "pass") << v.metric;
+}
+
+TEST_F(CompareTest, FindsAnInjectedGainErrorDelayAndWeightOffset) {
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.gain_error = 0.08;
+  b.delay_s = 0.020;  // 10 steps of 2 ms
+  b.weight_offset_nS = 0.05;
+  b.write(dir("b"));
+  const Comparison c = compare_run_dirs(dir("a"), dir("b"), {});
+  ASSERT_EQ(c.trials.size(), 12u);
+  for (int k = 0; k < 12; ++k) {
+    // The gain is the first-harmonic amplitude ratio: B's is exactly (1 + e) times A's; the
+    // delay turns the phase by -360 f d.
+    EXPECT_NEAR(c.trials[k].gain, 0.08 * a.gain(k), 1e-9) << "trial " << k + 1;
+    EXPECT_NEAR(c.trials[k].phase_deg, -360.0 * 1.0 * 0.020, 1e-7) << "trial " << k + 1;
+    EXPECT_EQ(c.trials[k].cf_rate_hz, 0.0);
+  }
+  EXPECT_EQ(c.trace.head_lag_ms, 0.0);
+  EXPECT_NEAR(c.trace.eye_lag_ms, 20.0, 1e-9);
+  EXPECT_NEAR(c.trace.eye_phase_lag_ms, 20.0, 1e-7);
+  EXPECT_NEAR(c.trace.eye_amplitude_ratio, 1.08, 1e-9);
+  // Half of the end weights moved by 0.05 nS: differences 0.05 or 0, mean 0.025, std 0.025.
+  EXPECT_NEAR(c.pfpc.end.mean, 0.025, 1e-6);
+  EXPECT_NEAR(c.pfpc.end.std, 0.025, 1e-6);
+  EXPECT_NEAR(c.mfvn.end.mean, 0.025, 1e-6);
+  EXPECT_EQ(c.pfpc.start.max_abs, 0.0);
+  // The verdicts use the tolerances: 20 ms is outside the default 10 ms, inside 25 ms.
+  auto status = [](const Comparison& x, const std::string& metric) {
+    for (const Verdict& v : x.verdicts)
+      if (v.metric == metric) return v.status;
+    return std::string("missing");
+  };
+  EXPECT_EQ(status(c, "last-trial eye delay"), "FAIL");
+  EXPECT_EQ(status(c, "CF rate per trial"), "pass");
+  CompareOptions loose;
+  loose.tolerances.delay_ms = 25.0;
+  loose.tolerances.phase_deg = 8.0;
+  loose.tolerances.trace_rms_deg_s = 100.0;
+  const Comparison l = compare_run_dirs(dir("a"), dir("b"), loose);
+  EXPECT_EQ(status(l, "last-trial eye delay"), "pass");
+  EXPECT_EQ(status(l, "phase per trial"), "pass");
+}
+
+TEST_F(CompareTest, AFractionalDelayIsFoundWithinASmallPartOfAStep) {
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.delay_s = 0.0153;  // 7.65 steps
+  b.write(dir("b"));
+  const Comparison c = compare_run_dirs(dir("a"), dir("b"), {});
+  EXPECT_NEAR(c.trace.eye_lag_ms, 15.3, 0.2);
+  EXPECT_NEAR(c.trace.eye_phase_lag_ms, 15.3, 1e-6);
+}
+
+TEST_F(CompareTest, TimeAlignmentRemovesAHeadDelay) {
+  // Everything of B (head and eye) 30 ms late: aligned on the head, the eye has no lag of its own.
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  RunData ra = read_run(dir("a"));
+  RunData rb = ra;
+  const int shift = 15;
+  for (auto* v :
+       {&rb.trace_last.head_vel_deg_s, &rb.trace_last.eye_vel_deg_s, &rb.trace_last.error_deg_s}) {
+    std::vector<double> d(v->size());
+    for (std::size_t k = 0; k < v->size(); ++k) d[(k + shift) % v->size()] = (*v)[k];
+    *v = d;
+  }
+  const Comparison c = compare_runs(ra, rb, {});
+  EXPECT_NEAR(c.trace.head_lag_ms, 30.0, 1e-9);
+  EXPECT_NEAR(c.trace.eye_lag_ms, 0.0, 1e-9);
+  EXPECT_NEAR(c.trace.rms_eye_deg_s, 0.0, 1e-9);
+  EXPECT_GT(c.trace.rms_eye_unaligned_deg_s, 1.0);
+}
+
+TEST_F(CompareTest, RefusesDifferentScenariosAndSchemasUnlessForced) {
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.scenario = "h90";
+  b.peak_deg_s = 90;
+  b.write(dir("b"));
+  const std::string e = error_of(dir("a"), dir("b"));
+  EXPECT_NE(e.find("different scenarios"), std::string::npos) << e;
+  EXPECT_NE(e.find("h90"), std::string::npos) << e;
+  EXPECT_NE(e.find("--force"), std::string::npos) << e;
+  CompareOptions force;
+  force.force = true;
+  const Comparison c = compare_run_dirs(dir("a"), dir("b"), force);
+  ASSERT_FALSE(c.notes.empty());
+  EXPECT_NE(c.notes[0].find("forced"), std::string::npos);
+
+  test::SyntheticRun v2 = a;
+  v2.schema_version = 2;
+  v2.write(dir("v2"));
+  const std::string s = error_of(dir("a"), dir("v2"));
+  EXPECT_NE(s.find("schema versions differ"), std::string::npos) << s;
+  EXPECT_NE(s.find("--force"), std::string::npos) << s;
+}
+
+TEST_F(CompareTest, DifferentTrialCountsArePartialAndNotPadded) {
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.trials = 7;
+  b.write(dir("b"));
+  const Comparison c = compare_run_dirs(dir("a"), dir("b"), {});
+  EXPECT_TRUE(c.partial);
+  EXPECT_EQ(c.trials.size(), 7u);
+  EXPECT_EQ(c.mae.n, 7);
+  ASSERT_FALSE(c.notes.empty());
+  const std::string& note = c.notes.back();
+  EXPECT_NE(note.find((fs::path(dir("b")) / "trials.csv").string() + " ends at line 8"),
+            std::string::npos)
+      << note;
+  write_comparison(c, dir("out"));
+  const std::string md = slurp(dir("out") + "/compare.md");
+  EXPECT_NE(md.find("Partial comparison"), std::string::npos);
+  const std::string csv = slurp(dir("out") + "/compare_trials.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 8);  // header + 7 trials
+}
+
+TEST_F(CompareTest, ARecordedSessionWithoutNetworkIsNotComparedOnNetworkMetrics) {
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.network = false;
+  b.backend = "yarp";
+  b.write(dir("b"));
+  const Comparison c = compare_run_dirs(dir("a"), dir("b"), {});
+  EXPECT_TRUE(c.partial);
+  EXPECT_EQ(c.cf_rate.n, 0);
+  EXPECT_FALSE(c.pfpc.available);
+  EXPECT_EQ(c.mae.mean, 0.0);
+  for (const Verdict& v : c.verdicts) {
+    if (v.metric.find("weights") != std::string::npos || v.metric.find("CF") != std::string::npos) {
+      EXPECT_EQ(v.status, "n/a") << v.metric;
+    }
+  }
+}
+
+TEST_F(CompareTest, BadInputNamesTheFileAndLine) {
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  auto fresh = [&](const std::string& name) {
+    a.write(dir(name));
+    return dir(name);
+  };
+  // Missing file.
+  std::string d = fresh("missing");
+  fs::remove(d + "/trace_last.csv");
+  std::string e = error_of(dir("a"), d);
+  EXPECT_NE(e.find(d + "/trace_last.csv: missing"), std::string::npos) << e;
+  // Truncated trials.csv: the last line has no line end.
+  d = fresh("truncated");
+  std::string text = slurp(d + "/trials.csv");
+  rewrite(d + "/trials.csv", text.substr(0, text.size() - 5));
+  e = error_of(dir("a"), d);
+  EXPECT_NE(e.find(d + "/trials.csv:13: truncated"), std::string::npos) << e;
+  // A row cut short.
+  d = fresh("short_row");
+  text = slurp(d + "/trials.csv");
+  const std::size_t third = text.find('\n', text.find('\n', text.find('\n') + 1) + 1);
+  rewrite(d + "/trials.csv", text.substr(0, third - 8) + text.substr(third));
+  e = error_of(dir("a"), d);
+  EXPECT_NE(e.find(d + "/trials.csv:3:"), std::string::npos) << e;
+  // NaN in a trace.
+  d = fresh("nan");
+  text = slurp(d + "/trace_last.csv");
+  std::size_t line5 = 0;
+  for (int i = 0; i < 4; ++i) line5 = text.find('\n', line5) + 1;
+  const std::size_t comma = text.find(',', line5);
+  rewrite(d + "/trace_last.csv",
+          text.substr(0, comma + 1) + "nan" + text.substr(text.find(',', comma + 1)));
+  e = error_of(dir("a"), d);
+  EXPECT_NE(e.find(d + "/trace_last.csv:5: column 'head_vel_deg_s' is 'nan', not a finite number"),
+            std::string::npos)
+      << e;
+  // Truncated weights.
+  d = fresh("npy");
+  text = slurp(d + "/weights_pfpc_end.npy");
+  rewrite(d + "/weights_pfpc_end.npy", text.substr(0, text.size() / 2));
+  e = error_of(dir("a"), d);
+  EXPECT_NE(e.find(d + "/weights_pfpc_end.npy: not a readable .npy"), std::string::npos) << e;
+  EXPECT_NE(e.find("truncated"), std::string::npos) << e;
+  // Damaged summary.json.
+  d = fresh("json");
+  rewrite(d + "/summary.json", "{\n  \"schema_version\": 1,\n  \"scenario\": \"h30\",\n");
+  e = error_of(dir("a"), d);
+  EXPECT_NE(e.find(d + "/summary.json"), std::string::npos) << e;
+  // Not a directory.
+  e = error_of(dir("a"), dir("nothing"));
+  EXPECT_NE(e.find(dir("nothing") + ": not a directory"), std::string::npos) << e;
+}
+
+TEST_F(CompareTest, BatchesPairScenariosAndListTheRest) {
+  test::SyntheticRun h30;
+  h30.write(dir("A/h30"));
+  h30.write(dir("B/h30"));
+  test::SyntheticRun v30 = h30;
+  v30.scenario = "v30";
+  v30.write(dir("A/v30"));
+  const BatchComparison batch = compare_batches(dir("A"), dir("B"), dir("out"), {});
+  ASSERT_EQ(batch.scenarios.size(), 1u);
+  EXPECT_EQ(batch.scenarios[0], "h30");
+  ASSERT_EQ(batch.only_a.size(), 1u);
+  EXPECT_EQ(batch.only_a[0], "v30");
+  EXPECT_TRUE(batch.partial());
+  EXPECT_TRUE(fs::exists(dir("out") + "/h30/compare.md"));
+  const std::string md = slurp(dir("out") + "/compare.md");
+  EXPECT_NE(md.find("v30: only in A"), std::string::npos) << md;
+}
+
+TEST_F(CompareTest, TwoRealRunsOfOneSeedAreIdentical) {
+  // The real experiment, 3 trials twice with the same seed: reproducible to the last bit.
+  for (const char* name : {"r1", "r2"}) {
+    RunOptions o;
+    o.scenario = "h30";
+    o.source_dir = VORBENCH_SOURCE_DIR;
+    o.scenarios_dir = std::string(VORBENCH_SOURCE_DIR) + "/scenarios";
+    o.trials = 3;
+    o.plots = false;
+    o.out_dir = dir(name);
+    const RunResult r = run_scenario(o, nullptr);
+    ASSERT_TRUE(r.ok) << r.error;
+  }
+  const Comparison c = compare_run_dirs(dir("r1"), dir("r2"), {});
+  EXPECT_FALSE(c.partial);
+  EXPECT_EQ(c.mae.max_abs, 0.0);
+  EXPECT_EQ(c.cf_rate.max_abs, 0.0);
+  EXPECT_EQ(c.pfpc.end.std, 0.0);
+  EXPECT_EQ(c.trace.rms_eye_deg_s, 0.0);
+  EXPECT_TRUE(c.all_pass());
+}
+
+TEST_F(CompareTest, OverlayFiguresAreDrawn) {
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.gain_error = -0.1;
+  b.delay_s = 0.01;
+  b.write(dir("b"));
+  write_comparison(compare_run_dirs(dir("a"), dir("b"), {}), dir("out"));
+  std::string message;
+  ASSERT_TRUE(run_results_script(VORBENCH_SOURCE_DIR, "plot_compare.py", {dir("out")}, &message))
+      << message;
+  for (const char* png : {"compare_mae.png", "compare_last_trial.png", "compare_weights.png"}) {
+    const std::string bytes = slurp(dir("out") + "/" + png);
+    ASSERT_GT(bytes.size(), 24u) << png;
+    EXPECT_EQ(bytes.substr(0, 8), "\x89PNG\r\n\x1a\n") << png;
+    const auto be32 = [&](std::size_t at) {
+      return (static_cast<unsigned char>(bytes[at]) << 24) |
+             (static_cast<unsigned char>(bytes[at + 1]) << 16) |
+             (static_cast<unsigned char>(bytes[at + 2]) << 8) |
+             static_cast<unsigned char>(bytes[at + 3]);
+    };
+    EXPECT_GE(be32(16), 800) << png << " width";
+    EXPECT_GE(be32(20), 400) << png << " height";
+  }
+  EXPECT_FALSE(fs::exists(dir("out") + "/compare_slip.png"));  // neither run measured slip
+  // A damaged compare.json is reported with its name, and no figure is made from it.
+  rewrite(dir("out") + "/compare.json", "{");
+  EXPECT_FALSE(run_results_script(VORBENCH_SOURCE_DIR, "plot_compare.py", {dir("out")}, &message));
+  EXPECT_NE(message.find("compare.json"), std::string::npos) << message;
+}
+
+TEST(CircularLag, MatchesAKnownShiftOfANonSinusoidalSignal) {
+  std::vector<double> a(200), b(200);
+  for (int k = 0; k < 200; ++k) a[k] = std::exp(-std::pow((k - 60) / 8.0, 2)) + 0.3 * (k % 7 == 0);
+  for (int k = 0; k < 200; ++k) b[(k + 37) % 200] = a[k];
+  EXPECT_NEAR(circular_lag_samples(a, b), 37.0, 1e-9);
+  for (int k = 0; k < 200; ++k) b[(k + 200 - 12) % 200] = a[k];
+  EXPECT_NEAR(circular_lag_samples(a, b), -12.0, 1e-9);
+}
+
+TEST(WrapPhase, IntoHalfOpenInterval) {
+  EXPECT_DOUBLE_EQ(wrap_phase_deg(190.0), -170.0);
+  EXPECT_DOUBLE_EQ(wrap_phase_deg(-190.0), 170.0);
+  EXPECT_DOUBLE_EQ(wrap_phase_deg(180.0), -180.0);
+  EXPECT_DOUBLE_EQ(wrap_phase_deg(-7.2), -7.2);
+}
+
+}  // namespace
+}  // namespace vorbench::app
