@@ -7,7 +7,7 @@ file(GLOB VORBENCH_CLI_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.
 list(FILTER VORBENCH_CLI_SOURCES EXCLUDE REGEX "/(main|cmd_[^/]*)\\.cpp$")
 add_library(vorbench_cli STATIC ${VORBENCH_CLI_SOURCES})
 target_include_directories(vorbench_cli PUBLIC "${CMAKE_SOURCE_DIR}")
-target_link_libraries(vorbench_cli PUBLIC vorbench_engine vorbench_vision yaml-cpp)
+target_link_libraries(vorbench_cli PUBLIC vorbench_engine vorbench_vision vorbench_robot yaml-cpp)
 
 file(GLOB VORBENCH_COMMAND_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp")
 add_executable(vorbench main.cpp ${VORBENCH_COMMAND_SOURCES})

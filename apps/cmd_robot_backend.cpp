@@ -1,6 +1,7 @@
 // Registers the `yarp` head backend (robot/yarp_backend.h) with the backend registry, so that
 // `vorbench run --backend yarp [--yarp-server HOST:PORT] [--robot /icub]` drives a YARP head.
-// Options read: yarp_server, robot, cameras ("true": read <robot>/cam/left|right).
+// Options read: yarp_server, robot, cameras ("true": read <robot>/cam/left|right), record_dir
+// (record the session in yarpdatadumper's layout there; `vorbench run` sets <out>/yarp_session).
 #include "apps/backend_registry.h"
 #include "robot/yarp_backend.h"
 
@@ -14,6 +15,7 @@ const vorbench::app::BackendRegistration kYarpBackend{
         y.robot_prefix = it->second;
       }
       if (auto it = o.find("cameras"); it != o.end()) y.cameras = it->second == "true";
+      if (auto it = o.find("record_dir"); it != o.end()) y.record_dir = it->second;
       return vorbench::robot::make_yarp_backend(y);
     }};
 

@@ -222,7 +222,12 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     result.out_dir = out;
     fs::create_directories(out);
 
-    backend = make_backend(sc.backend, o.backend_options);
+    // A robot's side of the run is recorded in yarpdatadumper's layout (replayable with YARP's
+    // tools, importable with `vorbench import`).
+    BackendOptions backend_options = o.backend_options;
+    if (sc.backend == "yarp" && !backend_options.count("record_dir"))
+      backend_options["record_dir"] = (fs::path(out) / "yarp_session").string();
+    backend = make_backend(sc.backend, backend_options);
     const bool realtime = o.realtime || backend->wall_clock();
     VorLoop loop(config, sc.motion(), *backend, sc.seed, realtime, sc.trials);
     RunVision vision(o, *backend, sc, config.loop.step_ms * 1e-3);

@@ -146,11 +146,13 @@ std::string trials_csv(const std::vector<TrialSummary>& rows, const std::vector<
 std::string trace_csv(const TrialTrace& t) {
   std::ostringstream os;
   os << joined(kTraceColumns, kTraceColumnCount) << "\n";
+  // The network's columns are empty where nothing was measured (an imported session).
+  auto network = [](double v) { return std::isfinite(v) ? format_number(v) : std::string(); };
   for (size_t k = 0; k < t.t_s.size(); ++k)
     os << format_number(t.t_s[k]) << ',' << format_number(t.head_vel_deg_s[k]) << ','
        << format_number(t.eye_vel_deg_s[k]) << ',' << format_number(t.error_deg_s[k]) << ','
-       << format_number(t.output_deg_s[k]) << ',' << format_number(t.io_ag_input[k]) << ','
-       << format_number(t.io_ant_input[k]) << '\n';
+       << network(t.output_deg_s[k]) << ',' << network(t.io_ag_input[k]) << ','
+       << network(t.io_ant_input[k]) << '\n';
   return os.str();
 }
 
@@ -267,7 +269,7 @@ TrialTrace read_trace(const std::string& path) {
                              std::to_string(kTraceColumnCount) + " (truncated or malformed line '" +
                              lines[i] + "')");
     for (int c = 0; c < kTraceColumnCount; ++c)
-      columns[c]->push_back(parse_field(f[c], path, line, kTraceColumns[c], false));
+      columns[c]->push_back(parse_field(f[c], path, line, kTraceColumns[c], c >= 4));
     if (t.t_s.size() > 1 && t.t_s.back() <= t.t_s[t.t_s.size() - 2])
       throw RunFileError(path, line, "t_s must increase from row to row");
   }

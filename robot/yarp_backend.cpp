@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "robot/carrier.h"
+#include "robot/datadumper.h"
 #include "robot/image.h"
 #include "robot/name_client.h"
 #include "robot/port_reader.h"
@@ -130,6 +131,7 @@ class YarpBackendImpl {
     if (watchdog_.joinable()) watchdog_.join();
     std::lock_guard<std::mutex> lock(link_mutex_);
     drop_link();
+    for (auto* r : {&record_state_, &record_imu_, &record_command_}) r->reset();
   }
 
   HeadState start(const HeadMotion& motion);
@@ -202,6 +204,11 @@ class YarpBackendImpl {
   bool have_gyro_ = false;
   std::optional<CameraFrame> frames_[2];
 
+  // The session in yarpdatadumper's layout (empty without record_dir).
+  std::unique_ptr<DumperWriter> record_state_, record_imu_, record_command_;
+  std::int64_t commands_sent_ = 0;
+  std::int64_t unstamped_states_ = 0, imu_messages_ = 0;
+
   std::array<std::int32_t, kHeadAxes> saved_modes_{};
   HeadMotion motion_;
   double vergence_target_deg_ = 0.0;
@@ -227,6 +234,18 @@ void YarpBackendImpl::connect_link() {
   const Contact state = find(names, port_name("/head/state:o"));
   const std::optional<Contact> imu = names.query(port_name("/head/inertials/measures:o"));
   const std::optional<Contact> state_ext = names.query(port_name("/head/stateExt:o"));
+  if (!options_.record_dir.empty()) {
+    // Before the readers start: their threads write into these. Kept across reconnections.
+    if (!record_state_)
+      record_state_ = std::make_unique<DumperWriter>(
+          options_.record_dir, port_name("/head/state:o"), DumperStamp::kTxRx);
+    if (!record_command_)
+      record_command_ = std::make_unique<DumperWriter>(
+          options_.record_dir, options_.local_prefix + "/head/command:o", DumperStamp::kTxRx);
+    if (imu && !record_imu_)
+      record_imu_ = std::make_unique<DumperWriter>(
+          options_.record_dir, port_name("/head/inertials/measures:o"), DumperStamp::kTxRx);
+  }
   rpc_ = Connection::open(rpc.address(), options_.local_prefix + "/head/rpc:o", true,
                           options_.rpc_timeout_s);
   // Streaming needs no acks (fast_tcp): a stalled robot shows up as a write timeout.
@@ -330,6 +349,12 @@ void YarpBackendImpl::send_velocities(const std::array<double, kHeadAxes>& v) {
                      Value::of_doubles(std::vector<double>(v.begin(), v.end()))});
   try {
     command_.send('D', body);
+    if (record_command_) {
+      const double now = dumper_wall_time_s();
+      record_command_->write(commands_sent_++, now, now,
+                             {Value::of_list({Value::vocab("vmos")}),
+                              Value::of_doubles(std::vector<double>(v.begin(), v.end()))});
+    }
   } catch (const std::exception& e) {
     link_broken_ = true;
     link_error_ = std::string("streaming to ") + port_name("/head/command:i") + ": " + e.what();
@@ -367,6 +392,12 @@ void YarpBackendImpl::on_state(const Message& m, Clock::time_point received) {
     q[j] = b[j].as_double("encoder");
   }
   const double robot_time = m.envelope ? m.envelope->time_s : seconds(received.time_since_epoch());
+  if (record_state_) {
+    const double rx = dumper_wall_time_s();
+    // As yarpdatadumper: the envelope's count and time, the recorder's time when there is none.
+    record_state_->write(m.envelope ? m.envelope->sequence : unstamped_states_++,
+                         m.envelope ? m.envelope->time_s : rx, rx, b);
+  }
   std::lock_guard<std::mutex> lock(sample_mutex_);
   StateSample next;
   next.position_deg = q;
@@ -400,6 +431,12 @@ void YarpBackendImpl::on_state_ext(const Message& m, Clock::time_point received)
 
 void YarpBackendImpl::on_imu(const Message& m, Clock::time_point) {
   const List b = decode_bottle(m.body);
+  if (record_imu_) {
+    const double rx = dumper_wall_time_s();
+    const std::int64_t id = m.envelope ? m.envelope->sequence : imu_messages_;
+    ++imu_messages_;
+    record_imu_->write(id, m.envelope ? m.envelope->time_s : rx, rx, b);
+  }
   // measures: (gyros (sensor ((x y z) t)) ...)
   if (b.empty() || !b[0].is_list() || b[0].list.empty() || !b[0].list[0].is_list() ||
       b[0].list[0].list.empty() || !b[0].list[0].list[0].is_list() ||

@@ -19,6 +19,9 @@
 // the control modes found at connection. When the link drops or the robot restarts mid-run the
 // eyes are stopped and the backend reconnects (for reconnect_timeout_s) or step() throws a
 // std::runtime_error that says what was lost.
+//
+// Recording: with YarpBackendOptions::record_dir the robot's side of the session is written in
+// yarpdatadumper's folder layout as it happens (see record_dir).
 #pragma once
 
 #include <array>
@@ -51,6 +54,12 @@ struct YarpBackendOptions {
   double joint_limit_margin_deg = 1.0;    // commands driving further into a limit are zeroed
   double neck_position_gain_per_s = 5.0;  // neck: v = h(t) + gain * (p(t) - measured)
   std::array<JointLimits, kHeadAxes> joint_limits = kHeadJointLimits;
+
+  // When set, the session is recorded in yarpdatadumper's layout (robot/datadumper.h) in this
+  // folder: <robot>/head/state:o and the IMU as received (tx + rx stamps), and the velocity
+  // commands sent to command:i as `<local>/head/command:o`, so that yarpdataplayer can replay
+  // it and `vorbench import` turns it into a run directory.
+  std::string record_dir;
 
   // Ctrl-C / SIGTERM during a run: step() stops the joints, restores the control modes and
   // throws a std::runtime_error saying so (installed only where the signal has no handler yet).

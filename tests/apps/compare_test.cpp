@@ -11,23 +11,15 @@
 
 #include "apps/experiment.h"
 #include "tests/apps/synthetic_run.h"
+#include "tests/scratch_dir.h"
 
 namespace vorbench::app {
 namespace {
 
 namespace fs = std::filesystem;
 
-class CompareTest : public ::testing::Test {
+class CompareTest : public test::ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("vorbench_compare_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string dir(const std::string& name) const { return (dir_ / name).string(); }
   std::string error_of(const std::string& a, const std::string& b, CompareOptions o = {}) {
     try {
       compare_run_dirs(a, b, o);
@@ -36,14 +28,6 @@ class CompareTest : public ::testing::Test {
     }
     return "";
   }
-  static void rewrite(const std::string& path, const std::string& text) {
-    std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
-  }
-  static std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  }
-  fs::path dir_;
 };
 
 TEST_F(CompareTest, ARunComparedWithItselfHasNoDifferences) {

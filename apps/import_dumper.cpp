@@ -1,0 +1,368 @@
+#include "apps/import_dumper.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+
+#include "apps/experiment.h"
+#include "apps/run_files.h"
+#include "apps/scenario.h"
+#include "engine/atomic_file.h"
+#include "robot/datadumper.h"
+#include "robot/icub_head.h"
+
+namespace vorbench::app {
+
+namespace fs = std::filesystem;
+using robot::DumperEntry;
+using robot::DumperError;
+using robot::DumperLog;
+
+namespace {
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// What a port folder records, by the source its info.log names (else by the folder's name).
+std::string port_kind(const std::string& dir) {
+  std::string source = fs::path(dir).lexically_normal().string();
+  try {
+    const DumperLog log = robot::read_dumper_folder(dir);
+    if (!log.sources.empty()) source = log.sources.front();
+  } catch (const DumperError&) {
+    // classified by its name; reading it for real reports the problem
+  }
+  for (char& c : source)
+    if (c == '_') c = ':';
+  if (ends_with(source, "/head/state:o") || ends_with(source, "head/state:o")) return "state";
+  if (ends_with(source, "/inertials/measures:o") || ends_with(source, "/inertial")) return "imu";
+  if (ends_with(source, "/head/command:o") || ends_with(source, "/head/command:i"))
+    return "command";
+  return "";
+}
+
+struct Series {
+  std::vector<double> t_s;
+  std::vector<std::array<double, 6>> values;  // joints, or gyro in [0..2]
+};
+
+// The time of an entry on the chosen clock.
+double entry_time(const DumperEntry& e, bool tx, const std::string& data_log) {
+  const double t = tx ? e.tx_s : e.rx_s;
+  if (!std::isfinite(t))
+    throw DumperError(data_log, e.line,
+                      std::string("the line carries no ") + (tx ? "tx" : "rx") +
+                          " stamp; import with --stamp " + (tx ? "rx" : "tx"));
+  return t;
+}
+
+double number(const robot::Value& v, const std::string& data_log, int line, const char* what) {
+  if (!v.is_number())
+    throw DumperError(data_log, line,
+                      std::string(what) + " is '" + robot::to_text({v}) + "', not a number");
+  const double x = v.as_double(what);
+  if (!std::isfinite(x))
+    throw DumperError(data_log, line, std::string(what) + " is not a finite number");
+  return x;
+}
+
+// Entries in time order; a line whose time does not advance is left out (and counted).
+template <typename Parse>
+Series read_series(const DumperLog& log, bool tx, Parse parse, std::vector<std::string>* notes) {
+  const std::string data_log = (fs::path(log.dir) / "data.log").string();
+  Series s;
+  int dropped = 0, first_dropped = 0;
+  for (const DumperEntry& e : log.entries) {
+    const double t = entry_time(e, tx, data_log);
+    const auto v = parse(e, data_log);
+    if (!s.t_s.empty() && t <= s.t_s.back()) {
+      if (dropped++ == 0) first_dropped = e.line;
+      continue;
+    }
+    s.t_s.push_back(t);
+    s.values.push_back(v);
+  }
+  if (dropped)
+    notes->push_back(data_log + ": " + std::to_string(dropped) +
+                     " lines whose time stamp does not advance were left out (first at line " +
+                     std::to_string(first_dropped) + ")");
+  if (s.t_s.size() < 3) throw DumperError(data_log, 0, "fewer than three messages in time order");
+  return s;
+}
+
+std::array<double, 6> parse_state(const DumperEntry& e, const std::string& data_log) {
+  if (e.content.size() < static_cast<std::size_t>(robot::kHeadAxes))
+    throw DumperError(data_log, e.line,
+                      "holds " + std::to_string(e.content.size()) +
+                          " values; a head state:o message has the 6 joint positions (deg)");
+  std::array<double, 6> q{};
+  for (int j = 0; j < robot::kHeadAxes; ++j)
+    q[j] = number(e.content[j], data_log, e.line, robot::kHeadJointNames[j]);
+  return q;
+}
+
+std::array<double, 6> parse_imu(const DumperEntry& e, const std::string& data_log) {
+  std::array<double, 6> g{};
+  const robot::List& b = e.content;
+  // measures:o: (gyros (sensor ((x y z) t)) ...); legacy /inertial: a Vector of 12, gyro at 6..8.
+  if (!b.empty() && b[0].is_list()) {
+    const auto& gyros = b[0].list;
+    if (gyros.empty() || !gyros[0].is_list() || gyros[0].list.empty() ||
+        !gyros[0].list[0].is_list() || gyros[0].list[0].list.size() != 3)
+      throw DumperError(data_log, e.line,
+                        "the first item is not a gyro measure ((x y z) time) of an IMU");
+    for (int i = 0; i < 3; ++i) g[i] = number(gyros[0].list[0].list[i], data_log, e.line, "gyro");
+  } else if (b.size() >= 9) {
+    for (int i = 0; i < 3; ++i) g[i] = number(b[6 + i], data_log, e.line, "gyro");
+  } else {
+    throw DumperError(data_log, e.line,
+                      "neither an inertials/measures:o list nor a /inertial Vector of 12");
+  }
+  return g;
+}
+
+std::array<double, 6> parse_command(const DumperEntry& e, const std::string& data_log) {
+  // ([vmos]) (v0 .. v5): the velocities of the six joints.
+  if (e.content.size() != 2 || !e.content[0].is_list() || e.content[0].list.empty() ||
+      !e.content[0].list[0].is_vocab("vmos") || !e.content[1].is_list() ||
+      e.content[1].list.size() != static_cast<std::size_t>(robot::kHeadAxes))
+    throw DumperError(data_log, e.line, "not a ([vmos]) (6 velocities) command");
+  std::array<double, 6> v{};
+  for (int j = 0; j < robot::kHeadAxes; ++j)
+    v[j] = number(e.content[1].list[j], data_log, e.line, "commanded velocity");
+  return v;
+}
+
+double interpolate(const std::vector<double>& t, const std::vector<double>& y, double x) {
+  if (x <= t.front()) return y.front();
+  if (x >= t.back()) return y.back();
+  const auto hi = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), x) - t.begin());
+  const std::size_t lo = hi - 1;
+  const double w = (x - t[lo]) / (t[hi] - t[lo]);
+  return y[lo] + w * (y[hi] - y[lo]);
+}
+
+// The held value (zero-order hold): commands act until the next one.
+double hold(const std::vector<double>& t, const std::vector<double>& y, double x) {
+  if (x < t.front()) return NAN;
+  const auto hi = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), x) - t.begin());
+  return y[hi - 1];
+}
+
+// Starts of the head's cycles: where the velocity rises through zero, after having been below
+// -10% of the peak (or at rest before the motion began).
+std::vector<double> cycle_starts(const std::vector<double>& t, const std::vector<double>& v,
+                                 double peak) {
+  std::vector<double> starts;
+  const double arm = -0.1 * peak, fire = 0.1 * peak;
+  bool armed = true;  // the head may start from rest
+  std::size_t last_non_positive = 0;
+  bool seen_non_positive = false;
+  for (std::size_t j = 0; j < v.size(); ++j) {
+    if (v[j] < arm) armed = true;
+    if (v[j] <= 0) {
+      last_non_positive = j;
+      seen_non_positive = true;
+    }
+    if (armed && v[j] > fire && seen_non_positive) {
+      // The zero crossing between the last non-positive sample and the next one.
+      const std::size_t a = last_non_positive, b = a + 1;
+      const double w = v[b] != v[a] ? (0.0 - v[a]) / (v[b] - v[a]) : 0.0;
+      starts.push_back(t[a] + std::clamp(w, 0.0, 1.0) * (t[b] - t[a]));
+      armed = false;
+    }
+  }
+  return starts;
+}
+
+std::string summary_json(const Scenario& sc, const ImportResult& r, const std::string& session) {
+  auto trial_json = [](const TrialSummary& s) {
+    return "{\"mae_deg_s\": " + json_number(s.mae_deg_s) + ", \"gain\": " + json_number(s.gain) +
+           ", \"phase_deg\": " + json_number(s.phase_deg) + ", \"cf_rate_hz\": null}";
+  };
+  std::ostringstream js;
+  js << "{\n  \"schema_version\": " << kRunSchemaVersion
+     << ",\n  \"scenario\": " << json_string(sc.name)
+     << ",\n  \"plane\": " << json_string(plane_name(sc.plane))
+     << ",\n  \"peak_velocity_deg_s\": " << json_number(sc.peak_velocity_deg_s)
+     << ",\n  \"frequency_hz\": " << json_number(sc.frequency_hz)
+     << ",\n  \"trials\": " << r.trials.size() << ",\n  \"seed\": null"
+     << ",\n  \"backend\": \"yarp\",\n  \"realtime\": true"
+     << ",\n  \"source\": \"yarpdatadumper\",\n  \"network\": false"
+     << ",\n  \"first\": " << trial_json(r.trials.front())
+     << ",\n  \"last\": " << trial_json(r.trials.back())
+     << ",\n  \"realtime_factor\": 1,\n  \"wall_s\": null,\n  \"contingency_percent\": null"
+     << ",\n  \"imported_from\": {\"session\": " << json_string(session)
+     << ", \"state\": " << json_string(r.state_dir) << ", \"imu\": " << json_string(r.imu_dir)
+     << ", \"command\": " << json_string(r.command_dir) << ", \"stamp\": " << json_string(r.stamp)
+     << ", \"head_velocity\": " << json_string(r.head_velocity_source)
+     << ", \"mean_cycle_s\": " << json_number(r.mean_cycle_s) << "}\n}\n";
+  return js.str();
+}
+
+}  // namespace
+
+ImportResult import_dumper_session(const ImportOptions& o) {
+  ImportResult r;
+  ExperimentConfig config;
+  const ParamRegistry registry = make_registry(&config);
+  const Scenario sc = load_scenario(o.scenario, o.scenarios_dir, registry);
+  if (!(o.step_ms > 0)) throw std::invalid_argument("--step-ms must be > 0");
+  if (o.out_dir.empty()) throw std::invalid_argument("an output directory (--out) is needed");
+
+  r.state_dir = o.state_dir;
+  r.imu_dir = o.imu_dir;
+  r.command_dir = o.command_dir;
+  if (!o.session_dir.empty()) {
+    if (!fs::is_directory(o.session_dir))
+      throw std::runtime_error(o.session_dir +
+                               ": not a directory (give the folder the dumper "
+                               "wrote, or the yarp backend's yarp_session)");
+    for (const auto& dir : robot::find_dumper_folders(o.session_dir)) {
+      const std::string kind = port_kind(dir);
+      std::string* slot = kind == "state"     ? &r.state_dir
+                          : kind == "imu"     ? &r.imu_dir
+                          : kind == "command" ? &r.command_dir
+                                              : nullptr;
+      if (slot && slot->empty()) *slot = dir;
+    }
+  }
+  if (r.state_dir.empty())
+    throw std::runtime_error(
+        (o.session_dir.empty() ? std::string("no session folder") : o.session_dir) +
+        ": no yarpdatadumper folder of a head's state:o (an info.log naming .../head/state:o); "
+        "give it with --state DIR");
+  if (!o.use_imu) r.imu_dir.clear();
+
+  const DumperLog state_log = robot::read_dumper_folder(r.state_dir);
+  std::optional<DumperLog> imu_log, command_log;
+  if (!r.imu_dir.empty()) imu_log = robot::read_dumper_folder(r.imu_dir);
+  if (!r.command_dir.empty()) command_log = robot::read_dumper_folder(r.command_dir);
+  auto has_tx = [](const DumperLog& l) { return l.stamp != robot::DumperStamp::kRx; };
+  bool tx;
+  if (o.stamp == "tx") {
+    tx = true;
+  } else if (o.stamp == "rx") {
+    tx = false;
+  } else if (o.stamp == "auto") {
+    tx = has_tx(state_log) && (!imu_log || has_tx(*imu_log)) &&
+         (!command_log || has_tx(*command_log));
+  } else {
+    throw std::invalid_argument("--stamp must be tx, rx or auto, not '" + o.stamp + "'");
+  }
+  r.stamp = tx ? "tx" : "rx";
+
+  const Series state = read_series(state_log, tx, parse_state, &r.notes);
+  // Joint velocities by central differences (one-sided at the ends).
+  const std::size_t n = state.t_s.size();
+  std::vector<double> head(n), eye(n);
+  const Plane plane = sc.plane;
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::size_t a = j == 0 ? 0 : j - 1, b = j + 1 == n ? j : j + 1;
+    const double dt = state.t_s[b] - state.t_s[a];
+    HeadState h;
+    for (int i = 0; i < 3; ++i) {
+      h.neck_vel_deg_s[i] =
+          (state.values[b][robot::kNeckPitch + i] - state.values[a][robot::kNeckPitch + i]) / dt;
+      h.eyes_vel_deg_s[i] =
+          (state.values[b][robot::kEyesTilt + i] - state.values[a][robot::kEyesTilt + i]) / dt;
+    }
+    head[j] = h.head_velocity_deg_s(plane);
+    eye[j] = h.eye_velocity_deg_s(plane);
+  }
+  r.head_velocity_source = "encoders";
+  if (imu_log) {
+    const Series imu = read_series(*imu_log, tx, parse_imu, &r.notes);
+    std::vector<double> rate(imu.t_s.size());
+    for (std::size_t j = 0; j < rate.size(); ++j) {
+      HeadState h;
+      for (int i = 0; i < 3; ++i) h.neck_vel_deg_s[i] = imu.values[j][i];
+      rate[j] = h.head_velocity_deg_s(plane);
+    }
+    for (std::size_t j = 0; j < n; ++j) head[j] = interpolate(imu.t_s, rate, state.t_s[j]);
+    r.head_velocity_source = "imu";
+  }
+  std::vector<double> command_t, command_eye;
+  if (command_log) {
+    const Series cmd = read_series(*command_log, tx, parse_command, &r.notes);
+    command_t = cmd.t_s;
+    for (const auto& v : cmd.values)
+      command_eye.push_back(plane == Plane::kHorizontal ? v[robot::kEyesVersion]
+                                                        : v[robot::kEyesTilt]);
+  }
+
+  const std::string state_data = (fs::path(r.state_dir) / "data.log").string();
+  const std::vector<double> starts = cycle_starts(state.t_s, head, sc.peak_velocity_deg_s);
+  const double period = 1.0 / sc.frequency_hz;
+  std::vector<std::pair<double, double>> cycles;
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    const double end = k + 1 < starts.size() ? starts[k + 1] : starts[k] + period;
+    if (end > state.t_s.back() + 1e-9) {
+      r.notes.push_back(state_data + ": the recording ends " +
+                        format_number(state.t_s.back() - starts[k]) + " s into cycle " +
+                        std::to_string(k + 1) + " (of " + format_number(period) +
+                        " s); that partial cycle is left out");
+      break;
+    }
+    const double length = end - starts[k];
+    if (std::fabs(length - period) > 0.1 * period)
+      r.notes.push_back(state_data + ": cycle " + std::to_string(k + 1) + " lasts " +
+                        format_number(length) + " s, the scenario's period is " +
+                        format_number(period) + " s");
+    cycles.emplace_back(starts[k], end);
+  }
+  if (cycles.empty())
+    throw DumperError(state_data, 0,
+                      "no whole head cycle found (the " + std::string(plane_name(plane)) +
+                          " head velocity never rises through zero to 10% of the scenario's " +
+                          format_number(sc.peak_velocity_deg_s) +
+                          " deg/s peak and back); is this a recording of scenario " + sc.name +
+                          "?");
+
+  const double step_s = o.step_ms * 1e-3;
+  TrialTrace first, last;
+  double total = 0;
+  for (std::size_t k = 0; k < cycles.size(); ++k) {
+    const auto [begin, end] = cycles[k];
+    total += end - begin;
+    TrialTrace tr;
+    const auto samples = static_cast<long long>(std::llround((end - begin) / step_s));
+    for (long long j = 0; j < samples; ++j) {
+      const double t = begin + static_cast<double>(j) * step_s;
+      const double hv = interpolate(state.t_s, head, t), ev = interpolate(state.t_s, eye, t);
+      tr.t_s.push_back(static_cast<double>(j) * step_s);
+      tr.head_vel_deg_s.push_back(hv);
+      tr.eye_vel_deg_s.push_back(ev);
+      tr.error_deg_s.push_back(hv + ev);
+      tr.output_deg_s.push_back(command_t.empty() ? NAN : hold(command_t, command_eye, t));
+      tr.io_ag_input.push_back(NAN);
+      tr.io_ant_input.push_back(NAN);
+    }
+    TrialSummary s;
+    s.trial = static_cast<int>(k) + 1;
+    vor_metrics(tr, sc.frequency_hz, &s.gain, &s.phase_deg, &s.mae_deg_s);
+    s.cf_rate_hz = s.pc_rate_hz = s.vn_rate_hz = s.mf_rate_hz = NAN;
+    s.mean_pfpc_nS = s.mean_mfvn_nS = NAN;
+    r.trials.push_back(s);
+    if (k == 0) first = tr;
+    if (k + 1 == cycles.size()) last = tr;
+  }
+  r.mean_cycle_s = total / static_cast<double>(cycles.size());
+  r.out_dir = o.out_dir;
+  fs::create_directories(o.out_dir);
+  auto path = [&](const char* f) { return (fs::path(o.out_dir) / f).string(); };
+  write_file_atomically(path("trials.csv"), trials_csv(r.trials, nullptr));
+  write_file_atomically(path("trace_first.csv"), trace_csv(first));
+  write_file_atomically(path("trace_last.csv"), trace_csv(last));
+  write_file_atomically(path("summary.json"),
+                        summary_json(sc, r, o.session_dir.empty() ? r.state_dir : o.session_dir));
+  return r;
+}
+
+}  // namespace vorbench::app

@@ -1,0 +1,54 @@
+// `vorbench import`: a session recorded with yarpdatadumper (or by the yarp backend, which writes
+// the same layout) becomes a run directory that `vorbench compare` sets against a simulated run.
+//
+// Input: the port folders of the session (robot/datadumper.h): `<robot>/head/state:o` (required;
+// the six joint positions in deg, iCub order), optionally the head IMU
+// (`<robot>/head/inertials/measures:o`, or the legacy `/inertial` Vector of 12) and the velocity
+// commands `.../head/command:o` as the yarp backend records them. Folders are recognised by the
+// source port their info.log names (or the folder name), or given explicitly.
+//
+// Processing: one clock for every port (the sender's tx stamp when the lines carry it, else rx);
+// joint velocities by central differences of the encoder positions; the head velocity of the
+// scenario's plane from the encoders, or from the gyro when an IMU folder is there (gyro x, y, z
+// = rates about the neck pitch, roll, yaw axes, as `vorbench serve` reports them); trials cut at
+// the head's cycles: each trial starts where the head velocity rises through zero (the head at
+// one extreme, as a run's trials start), and lasts until the next such start (the last trial
+// one scenario period, if the recording covers it); each trial resampled onto the control grid
+// (step_ms) and measured by the engine's vor_metrics, exactly as runs measure their trials.
+//
+// Output (run_files.h, schema 1): summary.json with "source": "yarpdatadumper" and
+// "network": false, trials.csv (network columns empty), trace_first.csv and trace_last.csv (the
+// cerebellar-output column holds the recorded eye command when there is one, else it is empty;
+// the IO-input columns are empty).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "engine/vor_loop.h"
+
+namespace vorbench::app {
+
+struct ImportOptions {
+  std::string session_dir;                      // searched (recursively) for the port folders
+  std::string state_dir, imu_dir, command_dir;  // explicit port folders (override the search)
+  bool use_imu = true;   // head velocity from the gyro when an IMU folder is found
+  std::string scenario;  // name or path: the head motion (plane, peak, frequency)
+  std::string scenarios_dir;
+  std::string out_dir;
+  std::string stamp = "auto";  // tx | rx | auto (tx when every folder's lines carry it)
+  double step_ms = 2.0;        // the grid the trials are resampled onto
+};
+
+struct ImportResult {
+  std::string out_dir, state_dir, imu_dir, command_dir, stamp;
+  std::string head_velocity_source;  // "encoders" or "imu"
+  std::vector<TrialSummary> trials;
+  double mean_cycle_s = 0;
+  std::vector<std::string> notes;  // dropped lines, a partial last cycle, odd cycle lengths
+};
+
+// Throws (robot::DumperError / std::runtime_error) with the file, line and fix on bad input.
+ImportResult import_dumper_session(const ImportOptions& options);
+
+}  // namespace vorbench::app

@@ -1,0 +1,208 @@
+// `vorbench import` (apps/import_dumper.h): a run written in yarpdatadumper's format (joint
+// positions integrated analytically from a synthetic run's velocities, sampled like a robot's
+// state:o) comes back as a run directory that compares with the original; bad recordings give
+// messages naming the file and line.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "apps/compare.h"
+#include "apps/import_dumper.h"
+#include "robot/datadumper.h"
+#include "tests/apps/synthetic_run.h"
+#include "tests/scratch_dir.h"
+
+namespace vorbench::app {
+namespace {
+
+namespace fs = std::filesystem;
+using robot::List;
+using robot::Value;
+
+// Positions of the synthetic run's trials, at `rate_hz`, with `rest_s` of a still head before
+// the motion and after it; tx = t0 + t, rx 3 ms later.
+void write_session(const test::SyntheticRun& run, const std::string& session, double rate_hz,
+                   double rest_s, bool imu, robot::DumperStamp stamp = robot::DumperStamp::kTxRx) {
+  const double w = 2 * std::numbers::pi * run.frequency_hz;
+  const double period = 1.0 / run.frequency_hz;
+  const double amplitude = run.peak_deg_s / w;
+  auto eye_position = [&](double t) {
+    // Eye of trial k: g_k P (sin(w u + phi_k) + 0.1 sin(2 w u + 0.3)), u = time in the trial;
+    // its integral from the run's start.
+    double e = 0;
+    const int k_end = std::min(run.trials, static_cast<int>(std::floor(t / period)) + 1);
+    for (int k = 0; k < k_end; ++k) {
+      const double u = std::min(t - k * period, period);
+      const double g = run.gain(k) * run.peak_deg_s;
+      const double phi = run.phase_deg(k) * std::numbers::pi / 180.0;
+      e += g * ((std::cos(phi) - std::cos(w * u + phi)) / w +
+                0.1 * (std::cos(0.3) - std::cos(2 * w * u + 0.3)) / (2 * w));
+    }
+    return e;
+  };
+  const double t0 = 1.7e9;
+  robot::DumperWriter state(session, "/icub/head/state:o", stamp);
+  std::unique_ptr<robot::DumperWriter> gyro;
+  if (imu)
+    gyro = std::make_unique<robot::DumperWriter>(session, "/icub/head/inertials/measures:o", stamp);
+  const double end = run.trials * period;
+  int id = 0;
+  for (double t = -rest_s; t <= end + rest_s + 1e-9; t += 1.0 / rate_hz, ++id) {
+    const double tc = std::clamp(t, 0.0, end);
+    const double head = -amplitude * std::cos(w * tc);
+    const double head_v = t >= 0 && t <= end ? run.peak_deg_s * std::sin(w * t) : 0.0;
+    state.write(id, t0 + t, t0 + t + 0.003,
+                {Value::float64(0.0), Value::float64(0.0), Value::float64(head),
+                 Value::float64(0.0), Value::float64(eye_position(tc)), Value::float64(5.0)});
+    if (gyro) {
+      List measures(12, Value::of_list({}));
+      measures[0] = Value::of_list(
+          {Value::of_list({Value::of_doubles({0.0, 0.0, head_v}), Value::float64(t0 + t)})});
+      gyro->write(id, t0 + t, t0 + t + 0.003, measures);
+    }
+  }
+}
+
+class ImportTest : public test::ScratchDirTest {
+ public:
+  ImportOptions options(const std::string& session, const std::string& out) const {
+    ImportOptions o;
+    o.session_dir = session;
+    o.scenario = "h30";
+    o.scenarios_dir = std::string(VORBENCH_SOURCE_DIR) + "/scenarios";
+    o.out_dir = out;
+    return o;
+  }
+  std::string error_of(const ImportOptions& o) {
+    try {
+      import_dumper_session(o);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  }
+};
+
+void expect_round_trip(const Comparison& c, int trials) {
+  EXPECT_EQ(static_cast<int>(c.trials.size()), trials);
+  EXPECT_EQ(c.mae.n, trials);
+  EXPECT_LT(c.gain.max_abs, 0.005);
+  // The synthetic eye velocity jumps where the motion starts and ends (a real eye cannot); the
+  // encoders' central differences smear those jumps over 10 ms, which turns the first trial's
+  // phase by 0.5 deg. Inside the run the differences are a few hundredths of a degree.
+  EXPECT_LT(c.phase.max_abs, 1.0);
+  EXPECT_LT(c.phase.mean_abs, 0.3);
+  EXPECT_LT(c.mae.max_abs, 0.3);
+  EXPECT_LT(std::fabs(c.trace.head_lag_ms), 0.5);
+  EXPECT_LT(std::fabs(c.trace.eye_lag_ms), 0.5);
+  EXPECT_NEAR(c.trace.eye_amplitude_ratio, 1.0, 0.005);
+  EXPECT_EQ(c.cf_rate.n, 0);  // a recording has no network
+  EXPECT_FALSE(c.pfpc.available);
+}
+
+// Writes a synthetic run and its recording, imports the recording and compares it with the run.
+ImportResult round_trip(const ImportTest& t, int trials, double rest_s, bool imu,
+                        robot::DumperStamp stamp, Comparison* c) {
+  test::SyntheticRun run;
+  run.trials = trials;
+  run.write(t.dir("original"));
+  write_session(run, t.dir("session"), 100.0, rest_s, imu, stamp);
+  ImportResult r = import_dumper_session(t.options(t.dir("session"), t.dir("imported")));
+  *c = compare_run_dirs(t.dir("original"), t.dir("imported"), {});
+  expect_round_trip(*c, trials);
+  return r;
+}
+
+TEST_F(ImportTest, ARunWrittenInTheDumperFormatRoundTrips) {
+  Comparison c;
+  const ImportResult r = round_trip(*this, 6, 0.35, false, robot::DumperStamp::kTxRx, &c);
+  EXPECT_EQ(r.head_velocity_source, "encoders");
+  EXPECT_EQ(r.stamp, "tx");
+  EXPECT_NEAR(r.mean_cycle_s, 1.0, 0.002);
+  ASSERT_EQ(r.trials.size(), 6u);
+  const RunData imported = read_run(dir("imported"));
+  EXPECT_EQ(imported.summary.source, "yarpdatadumper");
+  EXPECT_FALSE(imported.summary.network);
+  EXPECT_EQ(imported.trace_last.t_s.size(), 500u);
+}
+
+TEST_F(ImportTest, TheImuGivesTheHeadVelocity) {
+  Comparison c;
+  const ImportResult r = round_trip(*this, 4, 0.2, true, robot::DumperStamp::kTxRx, &c);
+  EXPECT_EQ(r.head_velocity_source, "imu");
+  EXPECT_FALSE(r.imu_dir.empty());
+  // The gyro is sampled, not differentiated: the head matches closely.
+  EXPECT_LT(c.trace.rms_head_deg_s, 0.05);
+}
+
+TEST_F(ImportTest, OneStampPerLineIsReadAsTheDumperWritesIt) {
+  Comparison c;
+  const ImportResult r = round_trip(*this, 3, 0.2, false, robot::DumperStamp::kRx, &c);
+  EXPECT_EQ(r.stamp, "rx");
+  const std::string info = slurp(dir("session") + "/icub/head/state_o/info.log");
+  EXPECT_EQ(info.rfind("Type: Bottle;\nStamp: rx;\n[", 0), 0u) << info;
+  EXPECT_NE(info.find("] /icub/head/state:o [connected]\n"), std::string::npos) << info;
+}
+
+TEST_F(ImportTest, BadRecordingsNameTheFileAndLine) {
+  test::SyntheticRun run;
+  run.trials = 2;
+  write_session(run, dir("session"), 100.0, 0.2, false);
+  const std::string data = dir("session") + "/icub/head/state_o/data.log";
+  const std::string good = slurp(data);
+  auto line_start = [&](int line) {
+    std::size_t at = 0;
+    for (int i = 1; i < line; ++i) at = good.find('\n', at) + 1;
+    return at;
+  };
+  // Cut off mid-line.
+  rewrite(data, good.substr(0, good.size() - 4));
+  std::string e = error_of(options(dir("session"), dir("out")));
+  EXPECT_NE(e.find(data + ":"), std::string::npos) << e;
+  EXPECT_NE(e.find("truncated"), std::string::npos) << e;
+  // A NaN joint on line 5.
+  const std::size_t l5 = line_start(5), l6 = line_start(6);
+  rewrite(data, good.substr(0, l5) +
+                    "4 1700000000.000000 1700000000.003000 0.0 0.0 nan 0.0 0.0 5.0\n" +
+                    good.substr(l6));
+  e = error_of(options(dir("session"), dir("out")));
+  EXPECT_NE(e.find(data + ":5: neck_yaw"), std::string::npos) << e;
+  // Five values instead of six on line 7.
+  const std::size_t l7 = line_start(7), l8 = line_start(8);
+  rewrite(data, good.substr(0, l7) + "6 1700000000.040000 1700000000.043000 0.0 0.0 1.0 0.0 0.0\n" +
+                    good.substr(l8));
+  e = error_of(options(dir("session"), dir("out")));
+  EXPECT_NE(e.find(data + ":7: holds 5 values"), std::string::npos) << e;
+  // No time stamp.
+  rewrite(data, good.substr(0, l7) + "6\n" + good.substr(l8));
+  e = error_of(options(dir("session"), dir("out")));
+  EXPECT_NE(e.find(data + ":7: missing time stamp"), std::string::npos) << e;
+  // Missing data.log.
+  fs::remove(data);
+  e = error_of(options(dir("session"), dir("out")));
+  EXPECT_NE(e.find(data + ": missing"), std::string::npos) << e;
+  // No state folder at all.
+  fs::create_directories(dir("empty"));
+  e = error_of(options(dir("empty"), dir("out")));
+  EXPECT_NE(e.find("no yarpdatadumper folder of a head's state:o"), std::string::npos) << e;
+}
+
+TEST_F(ImportTest, APartialLastCycleIsLeftOutAndSaid) {
+  test::SyntheticRun run;
+  run.trials = 3;
+  write_session(run, dir("session"), 100.0, 0.2, false);
+  // Keep the rest before the motion and 2.6 of the 3 cycles.
+  const std::string data = dir("session") + "/icub/head/state_o/data.log";
+  const std::string text = slurp(data);
+  std::size_t at = 0;
+  for (int i = 0; i < 20 + 260; ++i) at = text.find('\n', at) + 1;
+  rewrite(data, text.substr(0, at));
+  const ImportResult r = import_dumper_session(options(dir("session"), dir("imported")));
+  EXPECT_EQ(r.trials.size(), 2u);
+  ASSERT_FALSE(r.notes.empty());
+  EXPECT_NE(r.notes.back().find("partial cycle is left out"), std::string::npos) << r.notes.back();
+}
+
+}  // namespace
+}  // namespace vorbench::app
