@@ -2,6 +2,7 @@
 // apart two runs of a scenario are (apps/compare.h), with compare.md, compare.json,
 // compare_trials.csv and overlay figures (results/plot_compare.py). Exit status 0 when every
 // verdict passes, 1 when one fails or the input is bad.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -35,12 +36,20 @@ void print_comparison(const Comparison& c, const std::string& out) {
   int pass = 0, fail = 0, na = 0;
   for (const Verdict& v : c.verdicts)
     (v.status == "pass" ? pass : v.status == "FAIL" ? fail : na) += 1;
+  auto value = [](const char* format, double v) {
+    if (!std::isfinite(v)) return std::string("n/a");
+    char buf[64];
+    std::snprintf(buf, sizeof buf, format, v);
+    return std::string(buf);
+  };
   std::printf(
-      "%-6s %zu trials%s  dMAE %+.4f +- %.4f deg/s  dgain(last) %+.4f  dphase(last) %+.2f deg  "
-      "eye lag %.2f ms  PF-PC %+.4f +- %.4f nS  -> %d pass, %d fail, %d n/a  %s/compare.md\n",
-      c.a.summary.scenario.c_str(), c.trials.size(), c.partial ? " (partial)" : "", c.mae.mean,
-      c.mae.std, c.gain.last, c.phase.last, c.trace.eye_lag_ms, c.pfpc.end.mean, c.pfpc.end.std,
-      pass, fail, na, out.c_str());
+      "%-6s %zu trials%s  dMAE %s +- %s deg/s  dgain(last) %s  dphase(last) %s deg  "
+      "eye lag %s ms  PF-PC %s +- %s nS  -> %d pass, %d fail, %d n/a  %s/compare.md\n",
+      c.a.summary.scenario.c_str(), c.trials.size(), c.partial ? " (partial)" : "",
+      value("%+.4f", c.mae.mean).c_str(), value("%.4f", c.mae.std).c_str(),
+      value("%+.4f", c.gain.last).c_str(), value("%+.2f", c.phase.last).c_str(),
+      value("%.2f", c.trace.eye_lag_ms).c_str(), value("%+.4f", c.pfpc.end.mean).c_str(),
+      value("%.4f", c.pfpc.end.std).c_str(), pass, fail, na, out.c_str());
   for (const auto& n : c.notes) std::fprintf(stderr, "  note: %s\n", n.c_str());
 }
 

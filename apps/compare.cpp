@@ -115,7 +115,7 @@ WeightComparison compare_weights(const RunData& a, const RunData& b, bool pfpc) 
   WeightComparison w;
   const char* name = pfpc ? "PF-PC" : "MF-VN";
   if (!a.summary.network || !b.summary.network) {
-    w.note = std::string("n/a: ") + (!a.summary.network ? "A" : "B") +
+    w.note = std::string(!a.summary.network ? "A" : "B") +
              " is a recorded session without a network (no weights)";
     return w;
   }
@@ -124,9 +124,9 @@ WeightComparison compare_weights(const RunData& a, const RunData& b, bool pfpc) 
   const WeightMatrix& bs = pfpc ? b.pfpc_start : b.mfvn_start;
   const WeightMatrix& be = pfpc ? b.pfpc_end : b.mfvn_end;
   if (as.rows != bs.rows || as.cols != bs.cols || ae.rows != be.rows || ae.cols != be.cols) {
-    w.note = std::string("n/a: the ") + name + " matrices differ in shape (" +
-             std::to_string(ae.rows) + " x " + std::to_string(ae.cols) + " vs " +
-             std::to_string(be.rows) + " x " + std::to_string(be.cols) + ")";
+    w.note = std::string("the ") + name + " matrices differ in shape (" + std::to_string(ae.rows) +
+             " x " + std::to_string(ae.cols) + " vs " + std::to_string(be.rows) + " x " +
+             std::to_string(be.cols) + ")";
     return w;
   }
   auto stats = [](const WeightMatrix& x, const WeightMatrix& y) {
@@ -350,7 +350,10 @@ Comparison compare_runs(const RunData& a, const RunData& b, const CompareOptions
     d.trial = ra.trial;
     d.mae_deg_s = rb.mae_deg_s - ra.mae_deg_s;
     d.gain = rb.gain - ra.gain;
-    d.phase_deg = wrap_phase_deg(rb.phase_deg - ra.phase_deg);
+    // The phase of an eye that hardly moves is noise: compared only where both gains count.
+    d.phase_deg = std::min(ra.gain, rb.gain) >= kMinGainForPhase
+                      ? wrap_phase_deg(rb.phase_deg - ra.phase_deg)
+                      : NAN;
     d.cf_rate_hz = rb.cf_rate_hz - ra.cf_rate_hz;  // NaN when either did not measure it
     d.slip_flow_deg_s = rb.slip_flow_deg_s - ra.slip_flow_deg_s;
     c.trials.push_back(d);
@@ -423,6 +426,7 @@ std::string comparison_markdown(const Comparison& c) {
   md << "## Per-trial differences (" << c.trials.size() << " trials compared)\n\n"
      << "| metric | mean ± std | mean abs | max abs | last trial | trials |\n"
      << "|---|---|---|---|---|---|\n";
+  std::string phase_note;
   auto row = [&](const char* name, const DiffStats& s) {
     md << "| " << name << " | " << pm(s) << " | " << num(s.mean_abs) << " | " << num(s.max_abs)
        << " | " << num(s.last) << " | " << s.n << " |\n";
@@ -430,9 +434,16 @@ std::string comparison_markdown(const Comparison& c) {
   row("MAE (deg/s)", c.mae);
   row("gain", c.gain);
   row("phase (deg)", c.phase);
+  if (c.phase.n < static_cast<int>(c.trials.size()))
+    phase_note = "Phase differences leave out the " +
+                 std::to_string(c.trials.size() - static_cast<std::size_t>(c.phase.n)) +
+                 " trials where a gain is below " + num(kMinGainForPhase) +
+                 " (the phase of an eye that hardly moves is undefined).\n";
   row("CF rate (Hz)", c.cf_rate);
   if (c.slip_flow.n > 0) row("optical-flow slip (deg/s)", c.slip_flow);
-  md << "\nThe MAE row is the difference between the MAE evolutions (the paper reports "
+  md << "\n"
+     << phase_note
+     << "The MAE row is the difference between the MAE evolutions (the paper reports "
         "0.1165 ± 0.3293 deg/s between its RT and non-RT runs).\n\n";
   md << "## Weight distributions (element-wise B - A, nS)\n\n| synapses | start | end "
         "|\n|---|---|---|\n";
@@ -441,7 +452,7 @@ std::string comparison_markdown(const Comparison& c) {
     if (w->available)
       md << pm(w->start) << " | " << pm(w->end) << " |\n";
     else
-      md << w->note << " | " << w->note << " |\n";
+      md << "n/a (" << w->note << ") | n/a |\n";
   }
   md << "\n(The paper: -0.0059 ± 0.0523 nS at PF-PC and 0.00003 ± 0.0776 nS at MF-VN.)\n\n";
   const TraceComparison& t = c.trace;

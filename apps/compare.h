@@ -1,7 +1,8 @@
 // Comparing two run directories of the same scenario (simulation vs robot, realtime vs batch,
 // two seeds), as the paper compares its RT and non-RT runs (§III.B): every difference is B - A.
 //
-// - Per trial: MAE, gain, phase (wrapped to [-180, 180) deg) and CF rate; their mean +- std
+// - Per trial: MAE, gain, phase (wrapped to [-180, 180) deg; only where both gains reach
+//   kMinGainForPhase) and CF rate; their mean +- std
 //   over the compared trials (population std), mean |diff|, max |diff| and the last trial's.
 //   The MAE row is the paper's "difference between MAE evolutions" (0.1165 +- 0.3293 deg/s).
 // - Weights: the element-wise difference of the end-of-run PF-PC and MF-VN matrices, mean +- std
@@ -97,6 +98,10 @@ struct Comparison {
   std::vector<Verdict> verdicts;
   bool all_pass() const;
 };
+
+// Per-trial phase differences count only where both runs' gains reach this (a still eye has no
+// phase to speak of).
+constexpr double kMinGainForPhase = 0.02;
 
 // Phase difference wrapped into [-180, 180).
 double wrap_phase_deg(double difference_deg);

@@ -5,7 +5,8 @@
 // weights_{pfpc,mfvn}_{start,end}.npy (float32 2-D, GC x PC and MF x VN), spikes_*.csv and an
 // optional realtime.csv. trials.csv may carry a last column slip_flow_deg_s. A run imported from
 // a recording has no network: summary.json says "network": false, its network columns in
-// trials.csv are empty and it has no weights or spikes.
+// trials.csv (and the output / IO-input columns of its traces) are empty and it has no weights
+// or spikes.
 //
 // Readers are strict: every problem is a RunFileError whose message names the file, the line
 // (when there is one) and what to do about it. An empty field means "not measured" (NaN) where a

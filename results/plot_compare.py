@@ -48,12 +48,19 @@ def load(compare_dir):
     data = {"meta": meta, "trials": trials}
     for side in ("a", "b"):
         run_dir = meta[side]["dir"]
-        data[f"trace_{side}"] = vr.read_trace(os.path.join(run_dir, "trace_last.csv"))
+        # A recorded session has no network: its output and IO-input columns may be empty.
+        data[f"trace_{side}"] = vr.read_csv(os.path.join(run_dir, "trace_last.csv"),
+                                            vr.TRACE_COLUMNS[:4], vr.TRACE_COLUMNS[4:])
         if meta["a"]["network"] and meta["b"]["network"]:
             for synapse, shape in (("pfpc", vr.PFPC_SHAPE), ("mfvn", vr.MFVN_SHAPE)):
                 data[f"{synapse}_{side}"] = vr.read_weights(
                     os.path.join(run_dir, f"weights_{synapse}_end.npy"), shape)
     return data
+
+
+def number(value, spec):
+    """A JSON number (null when not measured) for a title."""
+    return "n/a" if value is None else format(value, spec)
 
 
 def label(meta, side):
@@ -126,7 +133,7 @@ def plot_last_trial(data, path):
         ax.plot(t, ta[column], color=colours[0], lw=1.3, label=f"{name}, A")
         ax.plot(t, b, color=colours[1], lw=1.3, ls="--", label=f"{name}, B (aligned)")
     axes[0].set_ylabel("angular velocity (deg/s)")
-    axes[0].set_title(f"last trial; B shifted by its head lag {lt['head_lag_ms'] or 0:.3g} ms",
+    axes[0].set_title(f"last trial; B shifted by its head lag {number(lt['head_lag_ms'], '.3g')} ms",
                       fontsize=10)
     axes[1].set_ylabel("head + eye (deg/s)")
     d = aligned(tb, t, period, shift, "eye_vel_deg_s") - ta["eye_vel_deg_s"]
@@ -135,9 +142,9 @@ def plot_last_trial(data, path):
     axes[2].set_ylabel("eye velocity B - A (deg/s)")
     if lt["available"]:
         axes[2].set_title(
-            f"eye: B lags A by {lt['eye_lag_ms']:.3g} ms, amplitude ratio "
-            f"{lt['eye_amplitude_ratio']:.4g}, RMS difference {lt['rms_eye_deg_s']:.3g} deg/s",
-            fontsize=10)
+            f"eye: B lags A by {number(lt['eye_lag_ms'], '.3g')} ms, amplitude ratio "
+            f"{number(lt['eye_amplitude_ratio'], '.4g')}, RMS difference "
+            f"{number(lt['rms_eye_deg_s'], '.3g')} deg/s", fontsize=10)
     axes[2].set_xlabel("time in trial (s)")
     for ax in axes:
         ax.grid(alpha=0.3)
@@ -168,7 +175,8 @@ def plot_weights(data, path):
         image = ax.imshow(diff, aspect="auto", interpolation="nearest", cmap="coolwarm",
                           vmin=-span, vmax=span, origin="lower")
         fig.colorbar(image, ax=ax, label="B - A (nS)")
-        ax.set_title(f"{name} B - A: {stats['mean']:.4g} ± {stats['std']:.4g} nS", fontsize=10)
+        ax.set_title(f"{name} B - A: {number(stats['mean'], '.4g')} ± "
+                     f"{number(stats['std'], '.4g')} nS", fontsize=10)
         ax.set_xlabel("PC" if synapse == "pfpc" else "VN")
         ax.set_ylabel("GC" if synapse == "pfpc" else "MF")
     vr.finish_figure(fig, path, title(meta))

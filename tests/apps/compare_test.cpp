@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "apps/experiment.h"
+#include "engine/atomic_file.h"
 #include "tests/apps/synthetic_run.h"
 #include "tests/scratch_dir.h"
 
@@ -192,6 +193,41 @@ TEST_F(CompareTest, ARecordedSessionWithoutNetworkIsNotComparedOnNetworkMetrics)
       EXPECT_EQ(v.status, "n/a") << v.metric;
     }
   }
+}
+
+TEST_F(CompareTest, PhaseIsComparedOnlyWhereTheEyesMove) {
+  test::SyntheticRun a;
+  a.gain_first = 0.0;  // trial 1: a still eye, whose phase is undefined
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.delay_s = 0.01;
+  b.write(dir("b"));
+  const Comparison c = compare_run_dirs(dir("a"), dir("b"), {});
+  EXPECT_TRUE(std::isnan(c.trials[0].phase_deg));
+  EXPECT_EQ(c.phase.n, 11);
+  EXPECT_NEAR(c.phase.mean, -3.6, 1e-7);
+  EXPECT_NE(comparison_markdown(c).find("leave out the 1 trials where a gain is below 0.02"),
+            std::string::npos);
+}
+
+TEST_F(CompareTest, ARecordedSessionIsDrawnWithoutWeights) {
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.network = false;
+  b.write(dir("b"));
+  // A recording's trace has no cerebellar output or IO input.
+  RunData rb = read_run(dir("b"));
+  for (auto* v :
+       {&rb.trace_last.output_deg_s, &rb.trace_last.io_ag_input, &rb.trace_last.io_ant_input})
+    std::fill(v->begin(), v->end(), NAN);
+  write_file_atomically(dir("b") + "/trace_last.csv", trace_csv(rb.trace_last));
+  write_comparison(compare_run_dirs(dir("a"), dir("b"), {}), dir("out"));
+  std::string message;
+  ASSERT_TRUE(run_results_script(VORBENCH_SOURCE_DIR, "plot_compare.py", {dir("out")}, &message))
+      << message;
+  EXPECT_TRUE(fs::exists(dir("out") + "/compare_last_trial.png"));
+  EXPECT_FALSE(fs::exists(dir("out") + "/compare_weights.png"));
 }
 
 TEST_F(CompareTest, BadInputNamesTheFileAndLine) {

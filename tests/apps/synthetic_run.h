@@ -31,7 +31,8 @@ struct SyntheticRun {
   bool network = true;
   std::string backend = "kinematic";
 
-  double gain(int k) const { return 0.2 + 0.7 * (1.0 - std::exp(-k / 4.0)); }
+  double gain_first = 0.2;  // the eye's gain in trial 1, rising towards gain_first + 0.7
+  double gain(int k) const { return gain_first + 0.7 * (1.0 - std::exp(-k / 4.0)); }
   double phase_deg(int k) const { return 180.0 - 40.0 * std::exp(-k / 4.0); }
   int steps() const { return static_cast<int>(std::lround(1.0 / frequency_hz / step_s)); }
 
