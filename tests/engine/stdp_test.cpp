@@ -136,5 +136,46 @@ TEST(MfVnKernel, IsSymmetricAndMatchesEquation24) {
   }
 }
 
+// Where LTD balances LTP: a PF firing once per trial onto a PC whose CF fires at rate r drifts by
+// beta - |alpha| K r per trial, K = integral of the kernel = tau F 10! / prod_{k=1..5}(1 + 4k^2)
+// (the Laplace transform of sin^10 at 1). With the paper's amplitudes the weights stand still
+// only at r = beta / (|alpha| K) = 11.07 Hz of climbing-fibre activity; below it they creep up.
+// (This is why a learned state with CF rates of 1-2 Hz is a transient: see README, Calibration.)
+TEST(PfPcPlasticity, WeightsStandStillAtTheAnalyticClimbingFibreRate) {
+  PfPcRuleParams p;
+  p.w_max_nS = 1e6;  // no clipping: the drift is measured, not bounded
+  const double x_peak = std::atan(10.0);
+  const double peak_factor = 1.0 / (std::exp(-x_peak) * std::pow(std::sin(x_peak), 10));
+  double laplace_sin10 = 3628800.0;  // 10!
+  for (int k = 1; k <= 5; ++k) laplace_sin10 /= 1.0 + 4.0 * k * k;
+  const double kernel_integral_s = p.tau_ms() * 1e-3 * peak_factor * laplace_sin10;
+  const double balance_hz = p.beta_nS / (-p.alpha_nS * kernel_integral_s);
+  EXPECT_NEAR(balance_hz, 11.07, 0.01);
+
+  for (const double cf_hz : {0.5 * balance_hz, balance_hz, 2.0 * balance_hz}) {
+    PfPcPlasticity rule(p, 1, 1, 500.0);
+    const int trials = 400;
+    // The PF fires 200 ms into each 1 s trial; the CF fires regularly at a period that does not
+    // divide 1 s, so that over the trials it samples every phase of the kernel.
+    const double cf_period_ms = 1000.0 / cf_hz;
+    double next_cf_ms = 0.37 * cf_period_ms;
+    for (int trial = 0; trial < trials; ++trial) {
+      const double pf_ms = 1000.0 * trial + 200.0;
+      while (next_cf_ms < pf_ms) {
+        rule.on_cf_spikes(next_cf_ms, {0});
+        next_cf_ms += cf_period_ms;
+      }
+      rule.on_pf_spikes(pf_ms, {0}, true);
+    }
+    while (next_cf_ms < 1000.0 * trials) {
+      rule.on_cf_spikes(next_cf_ms, {0});
+      next_cf_ms += cf_period_ms;
+    }
+    const double drift_per_trial = (rule.weight(0, 0) - 500.0) / trials;
+    const double expected = p.beta_nS + p.alpha_nS * kernel_integral_s * cf_hz;
+    EXPECT_NEAR(drift_per_trial, expected, 0.01 * p.beta_nS) << "CF at " << cf_hz << " Hz";
+  }
+}
+
 }  // namespace
 }  // namespace vorbench
