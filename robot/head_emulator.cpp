@@ -461,9 +461,17 @@ void HeadEmulator::publish(double time_s) {
           {Value::of_list({Value::float64(x), Value::float64(y), Value::float64(z)}),
            Value::float64(time_s)})});
     };
+    // The gyro in the head IMU's frame (robot/icub_head.h): gyro[axis for joint j] = sign * rate j.
+    auto gyro_sensor = [&]() {
+      std::array<double, 3> gyro{};
+      const int joint[3] = {kNeckPitch, kNeckRoll, kNeckYaw};
+      for (int j = 0; j < 3; ++j) {
+        gyro[kGyroAxisForJoint[j]] = kGyroSignForJoint[j] * velocity_deg_s_[joint[j]];
+      }
+      return sensor(gyro[0], gyro[1], gyro[2]);
+    };
     List measures = {
-        sensor(velocity_deg_s_[kNeckPitch], velocity_deg_s_[kNeckRoll], velocity_deg_s_[kNeckYaw]),
-        sensor(0.0, 0.0, 9.81), Value::of_list({}),
+        gyro_sensor(), sensor(0.0, 0.0, 9.81), Value::of_list({}),
         sensor(position_deg_[kNeckRoll], position_deg_[kNeckPitch], position_deg_[kNeckYaw])};
     while (measures.size() < 12) measures.push_back(Value::of_list({}));
     imu = encode_bottle(measures);

@@ -57,10 +57,10 @@ struct YarpBackendOptions {
   bool handle_interrupts = true;
 
   // The IMU gyro's (x, y, z) mapped onto rates about the neck pitch, roll, yaw axes:
-  // rate[i] = gyro_sign[i] * gyro[gyro_axis[i]]. Identity fits `vorbench serve`; set it from the
-  // robot's IMU mounting for a real iCub.
-  std::array<int, 3> gyro_axis = {0, 1, 2};
-  std::array<double, 3> gyro_sign = {1.0, 1.0, 1.0};
+  // rate[i] = gyro_sign[i] * gyro[gyro_axis[i]]. The default is the iCub head IMU's frame
+  // (robot/icub_head.h), which `vorbench serve` publishes too.
+  std::array<int, 3> gyro_axis = kGyroAxisForJoint;
+  std::array<double, 3> gyro_sign = kGyroSignForJoint;
 };
 
 class YarpBackendImpl;
