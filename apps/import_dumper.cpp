@@ -282,7 +282,10 @@ ImportResult import_dumper_session(const ImportOptions& o) {
     std::vector<double> rate(imu.t_s.size());
     for (std::size_t j = 0; j < rate.size(); ++j) {
       HeadState h;
-      for (int i = 0; i < 3; ++i) h.neck_vel_deg_s[i] = imu.values[j][i];
+      // The head IMU's frame (robot/icub_head.h), as the yarp backend maps it by default.
+      for (int i = 0; i < 3; ++i)
+        h.neck_vel_deg_s[i] =
+            robot::kGyroSignForJoint[i] * imu.values[j][robot::kGyroAxisForJoint[i]];
       rate[j] = h.head_velocity_deg_s(plane);
     }
     for (std::size_t j = 0; j < n; ++j) head[j] = interpolate(imu.t_s, rate, state.t_s[j]);

@@ -9,8 +9,8 @@
 //
 // Processing: one clock for every port (the sender's tx stamp when the lines carry it, else rx);
 // joint velocities by central differences of the encoder positions; the head velocity of the
-// scenario's plane from the encoders, or from the gyro when an IMU folder is there (gyro x, y, z
-// = rates about the neck pitch, roll, yaw axes, as `vorbench serve` reports them); trials cut at
+// scenario's plane from the encoders, or from the gyro when an IMU folder is there (gyro axes in
+// the iCub head IMU's frame, robot/icub_head.h, as the yarp backend reads them); trials cut at
 // the head's cycles: each trial starts where the head velocity rises through zero (the head at
 // one extreme, as a run's trials start), and lasts until the next such start (the last trial
 // one scenario period, if the recording covers it); each trial resampled onto the control grid

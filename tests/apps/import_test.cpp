@@ -10,6 +10,7 @@
 #include "apps/compare.h"
 #include "apps/import_dumper.h"
 #include "robot/datadumper.h"
+#include "robot/icub_head.h"
 #include "tests/apps/synthetic_run.h"
 #include "tests/scratch_dir.h"
 
@@ -24,6 +25,9 @@ using robot::Value;
 // the motion and after it; tx = t0 + t, rx 3 ms later.
 void write_session(const test::SyntheticRun& run, const std::string& session, double rate_hz,
                    double rest_s, bool imu, robot::DumperStamp stamp = robot::DumperStamp::kTxRx) {
+  const bool vertical = run.plane == "vertical";
+  const int head_joint = vertical ? robot::kNeckPitch : robot::kNeckYaw;
+  const int eye_joint = vertical ? robot::kEyesTilt : robot::kEyesVersion;
   const double w = 2 * std::numbers::pi * run.frequency_hz;
   const double period = 1.0 / run.frequency_hz;
   const double amplitude = run.peak_deg_s / w;
@@ -52,13 +56,19 @@ void write_session(const test::SyntheticRun& run, const std::string& session, do
     const double tc = std::clamp(t, 0.0, end);
     const double head = -amplitude * std::cos(w * tc);
     const double head_v = t >= 0 && t <= end ? run.peak_deg_s * std::sin(w * t) : 0.0;
-    state.write(id, t0 + t, t0 + t + 0.003,
-                {Value::float64(0.0), Value::float64(0.0), Value::float64(head),
-                 Value::float64(0.0), Value::float64(eye_position(tc)), Value::float64(5.0)});
+    std::vector<double> q = {0.0, 0.0, 0.0, 0.0, 0.0, 5.0};
+    q[head_joint] = head;
+    q[eye_joint] = eye_position(tc);
+    List joints;
+    for (double x : q) joints.push_back(Value::float64(x));
+    state.write(id, t0 + t, t0 + t + 0.003, joints);
     if (gyro) {
       List measures(12, Value::of_list({}));
-      measures[0] = Value::of_list(
-          {Value::of_list({Value::of_doubles({0.0, 0.0, head_v}), Value::float64(t0 + t)})});
+      // The head IMU's frame: the head's rate on the gyro axis robot/icub_head.h gives for it.
+      std::vector<double> xyz(3, 0.0);
+      xyz[robot::kGyroAxisForJoint[head_joint]] = robot::kGyroSignForJoint[head_joint] * head_v;
+      measures[0] =
+          Value::of_list({Value::of_list({Value::of_doubles(xyz), Value::float64(t0 + t)})});
       gyro->write(id, t0 + t, t0 + t + 0.003, measures);
     }
   }
@@ -103,12 +113,15 @@ void expect_round_trip(const Comparison& c, int trials) {
 
 // Writes a synthetic run and its recording, imports the recording and compares it with the run.
 ImportResult round_trip(const ImportTest& t, int trials, double rest_s, bool imu,
-                        robot::DumperStamp stamp, Comparison* c) {
+                        robot::DumperStamp stamp, Comparison* c, bool vertical = false) {
   test::SyntheticRun run;
   run.trials = trials;
+  if (vertical) run.scenario = "v30", run.plane = "vertical";
   run.write(t.dir("original"));
   write_session(run, t.dir("session"), 100.0, rest_s, imu, stamp);
-  ImportResult r = import_dumper_session(t.options(t.dir("session"), t.dir("imported")));
+  ImportOptions o = t.options(t.dir("session"), t.dir("imported"));
+  o.scenario = run.scenario;
+  ImportResult r = import_dumper_session(o);
   *c = compare_run_dirs(t.dir("original"), t.dir("imported"), {});
   expect_round_trip(*c, trials);
   return r;
@@ -133,6 +146,13 @@ TEST_F(ImportTest, TheImuGivesTheHeadVelocity) {
   EXPECT_EQ(r.head_velocity_source, "imu");
   EXPECT_FALSE(r.imu_dir.empty());
   // The gyro is sampled, not differentiated: the head matches closely.
+  EXPECT_LT(c.trace.rms_head_deg_s, 0.05);
+}
+
+TEST_F(ImportTest, TheVerticalPlaneReadsPitchAndTiltAndThePitchGyroAxis) {
+  Comparison c;
+  const ImportResult r = round_trip(*this, 3, 0.2, true, robot::DumperStamp::kTxRx, &c, true);
+  EXPECT_EQ(r.head_velocity_source, "imu");
   EXPECT_LT(c.trace.rms_head_deg_s, 0.05);
 }
 

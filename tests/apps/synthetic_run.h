@@ -20,6 +20,7 @@ namespace vorbench::test {
 
 struct SyntheticRun {
   std::string scenario = "h30";
+  std::string plane = "horizontal";
   double peak_deg_s = 30.0, frequency_hz = 1.0, step_s = 0.002;
   int trials = 12;
   double gain_error = 0.0;        // B's eye = (1 + gain_error) * A's eye ...
@@ -101,8 +102,8 @@ struct SyntheticRun {
     write_file_atomically(path("summary.json"),
                           "{\n  \"schema_version\": " + std::to_string(schema_version) +
                               ",\n  \"scenario\": " + app::json_string(scenario) +
-                              ",\n  \"plane\": \"horizontal\",\n  \"peak_velocity_deg_s\": " +
-                              app::json_number(peak_deg_s) +
+                              ",\n  \"plane\": " + app::json_string(plane) +
+                              ",\n  \"peak_velocity_deg_s\": " + app::json_number(peak_deg_s) +
                               ",\n  \"frequency_hz\": " + app::json_number(frequency_hz) +
                               ",\n  \"trials\": " + std::to_string(trials) +
                               ",\n  \"seed\": 1,\n  \"backend\": " + app::json_string(backend) +
