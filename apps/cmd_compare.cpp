@@ -83,6 +83,9 @@ const CommandRegistration kCompare{
       cmd->add_option("--tol-trace", t.trace_rms_deg_s,
                       "last-trial eye velocity: RMS diff after alignment, deg/s")
           ->capture_default_str();
+      cmd->add_option("--tol-slip", t.slip_flow_deg_s,
+                      "optical-flow slip: mean |diff| per trial, deg/s")
+          ->capture_default_str();
       cmd->add_option("--tol-delay", t.delay_ms, "last-trial eye delay of B behind A, ms")
           ->capture_default_str();
       cmd->callback([o] {

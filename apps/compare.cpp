@@ -390,6 +390,10 @@ Comparison compare_runs(const RunData& a, const RunData& b, const CompareOptions
       verdict("last-trial eye delay", "|lag of B behind A|", "ms", c.trace.eye_lag_ms, t.delay_ms,
               c.trace.note),
   };
+  if (a.has_slip_column || b.has_slip_column)
+    c.verdicts.push_back(verdict("optical-flow slip per trial", "mean |B - A|", "deg/s",
+                                 c.slip_flow.mean_abs, t.slip_flow_deg_s,
+                                 c.slip_flow.n == 0 ? "not measured in both runs" : ""));
   return c;
 }
 

@@ -42,6 +42,7 @@ struct CompareTolerances {
   double weight_mfvn_nS = 0.1;   // RMS of the end MF-VN weight differences
   double trace_rms_deg_s = 2.0;  // RMS of the aligned last-trial eye velocity difference
   double delay_ms = 10.0;        // |eye lag| of B behind A in the last trial
+  double slip_flow_deg_s = 1.0;  // mean |diff| of the optical-flow slip (runs that measure it)
 };
 
 struct CompareOptions {

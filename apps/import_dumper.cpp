@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -224,13 +225,24 @@ ImportResult import_dumper_session(const ImportOptions& o) {
       throw std::runtime_error(o.session_dir +
                                ": not a directory (give the folder the dumper "
                                "wrote, or the yarp backend's yarp_session)");
-    for (const auto& dir : robot::find_dumper_folders(o.session_dir)) {
-      const std::string kind = port_kind(dir);
-      std::string* slot = kind == "state"     ? &r.state_dir
-                          : kind == "imu"     ? &r.imu_dir
-                          : kind == "command" ? &r.command_dir
-                                              : nullptr;
-      if (slot && slot->empty()) *slot = dir;
+    std::map<std::string, std::vector<std::string>> found;
+    for (const auto& dir : robot::find_dumper_folders(o.session_dir))
+      found[port_kind(dir)].push_back(dir);
+    const std::pair<const char*, std::string*> kinds[] = {
+        {"state", &r.state_dir}, {"imu", &r.imu_dir}, {"command", &r.command_dir}};
+    for (const auto& [kind, slot] : kinds) {
+      const auto& dirs = found[kind];
+      if (!slot->empty() || dirs.empty()) continue;
+      if (dirs.size() > 1) {
+        std::string list;
+        for (const auto& d : dirs) list += "\n  " + d;
+        throw std::runtime_error(o.session_dir + " holds " + std::to_string(dirs.size()) + " " +
+                                 kind +
+                                 " recordings (several sessions?); give the one to import "
+                                 "with --" +
+                                 kind + " DIR:" + list);
+      }
+      *slot = dirs.front();
     }
   }
   if (r.state_dir.empty())

@@ -230,6 +230,26 @@ TEST_F(CompareTest, ARecordedSessionIsDrawnWithoutWeights) {
   EXPECT_FALSE(fs::exists(dir("out") + "/compare_weights.png"));
 }
 
+TEST_F(CompareTest, OpticalFlowSlipIsComparedOnTheTrialsBothMeasured) {
+  test::SyntheticRun a;
+  a.slip_offset_deg_s = 0.0;
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.slip_offset_deg_s = 0.3;
+  b.write(dir("b"));
+  const Comparison c = compare_run_dirs(dir("a"), dir("b"), {});
+  EXPECT_EQ(c.slip_flow.n, 6);  // trials 1, 3, ..., 11
+  EXPECT_NEAR(c.slip_flow.mean, 0.3, 1e-6);
+  EXPECT_NEAR(c.slip_flow.std, 0.0, 1e-6);
+  EXPECT_EQ(c.verdicts.back().metric, "optical-flow slip per trial");
+  EXPECT_EQ(c.verdicts.back().status, "pass");
+  write_comparison(c, dir("out"));
+  std::string message;
+  ASSERT_TRUE(run_results_script(VORBENCH_SOURCE_DIR, "plot_compare.py", {dir("out")}, &message))
+      << message;
+  EXPECT_TRUE(fs::exists(dir("out") + "/compare_slip.png"));
+}
+
 TEST_F(CompareTest, BadInputNamesTheFileAndLine) {
   test::SyntheticRun a;
   a.write(dir("a"));

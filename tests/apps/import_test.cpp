@@ -202,6 +202,12 @@ TEST_F(ImportTest, BadRecordingsNameTheFileAndLine) {
   fs::remove(data);
   e = error_of(options(dir("session"), dir("out")));
   EXPECT_NE(e.find(data + ": missing"), std::string::npos) << e;
+  // Two sessions in one folder: which one is meant is asked.
+  write_session(run, dir("two/first"), 100.0, 0.2, false);
+  write_session(run, dir("two/second"), 100.0, 0.2, false);
+  e = error_of(options(dir("two"), dir("out")));
+  EXPECT_NE(e.find("holds 2 state recordings"), std::string::npos) << e;
+  EXPECT_NE(e.find("--state DIR"), std::string::npos) << e;
   // No state folder at all.
   fs::create_directories(dir("empty"));
   e = error_of(options(dir("empty"), dir("out")));

@@ -28,6 +28,8 @@ struct SyntheticRun {
   double weight_offset_nS = 0.0;  // added to the first weight_offset_fraction of the end weights
   double weight_offset_fraction = 0.5;
   std::uint64_t weight_seed = 7;
+  // Optical-flow slip of the odd trials = MAE + slip_offset (none when NaN; even trials empty).
+  double slip_offset_deg_s = NAN;
   int schema_version = 1;
   bool network = true;
   std::string backend = "kinematic";
@@ -85,7 +87,11 @@ struct SyntheticRun {
       s.mean_mfvn_nS = network ? 0.1 + 0.01 * k : NAN;
       rows.push_back(s);
     }
-    write_file_atomically(path("trials.csv"), app::trials_csv(rows, nullptr));
+    std::vector<double> slips;
+    for (const auto& r : rows) slips.push_back(r.trial % 2 ? r.mae_deg_s + slip_offset_deg_s : NAN);
+    write_file_atomically(
+        path("trials.csv"),
+        app::trials_csv(rows, std::isfinite(slip_offset_deg_s) ? &slips : nullptr));
     write_file_atomically(path("trace_first.csv"), app::trace_csv(trace(0)));
     write_file_atomically(path("trace_last.csv"), app::trace_csv(trace(trials - 1)));
     if (network) {
