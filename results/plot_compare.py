@@ -160,10 +160,11 @@ def plot_weights(data, path):
         a, b = data[f"{synapse}_a"], data[f"{synapse}_b"]
         stats = meta[f"weights_{synapse}_nS"]["end"]
         ax = axes[r][0]
-        top = max(float(a.max()), float(b.max()), 1e-9)
-        bins = np.linspace(0.0, top, 60)
-        ax.hist(a.ravel(), bins=bins, color=A_COLOUR, alpha=0.5, label=label(meta, "a"))
-        ax.hist(b.ravel(), bins=bins, color=B_COLOUR, alpha=0.5, label=label(meta, "b"))
+        low, top = min(float(a.min()), float(b.min())), max(float(a.max()), float(b.max()))
+        bins = np.linspace(low, max(top, low + 1e-9), 80)
+        ax.hist(b.ravel(), bins=bins, color=B_COLOUR, alpha=0.6, label=label(meta, "b"))
+        ax.hist(a.ravel(), bins=bins, color=A_COLOUR, histtype="step", lw=1.2,
+                label=label(meta, "a"))
         ax.set_yscale("log")
         ax.set_xlabel(f"{name} weight at the end (nS)")
         ax.set_ylabel("synapses")
