@@ -10,3 +10,10 @@ foreach(suite PlotRun PlotErrors PlotBatch)
            COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/plot_scripts_test.py" ${suite})
   set_tests_properties(plot_scripts.${suite} PROPERTIES LABELS unit TIMEOUT 300)
 endforeach()
+
+# A real-time run over loopback YARP, recorded and imported: wall-clock bound, run alone.
+add_executable(apps_realtime_tests recorded_session_realtime_test.cpp)
+target_link_libraries(apps_realtime_tests PRIVATE vorbench_cli GTest::gtest_main)
+target_compile_definitions(apps_realtime_tests PRIVATE VORBENCH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(apps_realtime_tests PROPERTIES LABELS realtime RUN_SERIAL TRUE
+                     DISCOVERY_TIMEOUT 60)
