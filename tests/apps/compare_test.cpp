@@ -129,6 +129,25 @@ TEST_F(CompareTest, TimeAlignmentRemovesAHeadDelay) {
   EXPECT_GT(c.trace.rms_eye_unaligned_deg_s, 1.0);
 }
 
+TEST_F(CompareTest, TracesOnDifferentGridsAreResampled) {
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.step_s = 0.005;  // 200 samples a trial instead of 500
+  b.delay_s = 0.01;
+  b.write(dir("b"));
+  const Comparison c = compare_run_dirs(dir("a"), dir("b"), {});
+  EXPECT_TRUE(c.trace.resampled);
+  EXPECT_EQ(c.trace.samples, 500);
+  EXPECT_NEAR(c.trace.head_lag_ms, 0.0, 0.05);
+  EXPECT_NEAR(c.trace.eye_lag_ms, 10.0, 0.3);
+  EXPECT_NEAR(c.trace.eye_phase_lag_ms, 10.0, 0.05);
+  EXPECT_NEAR(c.trace.eye_amplitude_ratio, 1.0, 1e-3);
+  // The per-trial metrics do not depend on the grid: only the delay's phase remains.
+  EXPECT_NEAR(c.gain.max_abs, 0.0, 1e-9);
+  EXPECT_NEAR(c.phase.mean, -3.6, 1e-7);
+}
+
 TEST_F(CompareTest, RefusesDifferentScenariosAndSchemasUnlessForced) {
   test::SyntheticRun a;
   a.write(dir("a"));
