@@ -19,6 +19,9 @@
 // the control modes found at connection. When the link drops or the robot restarts mid-run the
 // eyes are stopped and the backend reconnects (for reconnect_timeout_s) or step() throws a
 // std::runtime_error that says what was lost.
+//
+// Recording: with YarpBackendOptions::record_dir the robot's side of the session is written in
+// yarpdatadumper's folder layout as it happens (see record_dir).
 #pragma once
 
 #include <array>
@@ -52,15 +55,21 @@ struct YarpBackendOptions {
   double neck_position_gain_per_s = 5.0;  // neck: v = h(t) + gain * (p(t) - measured)
   std::array<JointLimits, kHeadAxes> joint_limits = kHeadJointLimits;
 
+  // When set, the session is recorded in yarpdatadumper's layout (robot/datadumper.h) in this
+  // folder: <robot>/head/state:o and the IMU as received (tx + rx stamps), and the velocity
+  // commands sent to command:i as `<local>/head/command:o`, so that yarpdataplayer can replay
+  // it and `vorbench import` turns it into a run directory.
+  std::string record_dir;
+
   // Ctrl-C / SIGTERM during a run: step() stops the joints, restores the control modes and
   // throws a std::runtime_error saying so (installed only where the signal has no handler yet).
   bool handle_interrupts = true;
 
   // The IMU gyro's (x, y, z) mapped onto rates about the neck pitch, roll, yaw axes:
-  // rate[i] = gyro_sign[i] * gyro[gyro_axis[i]]. Identity fits `vorbench serve`; set it from the
-  // robot's IMU mounting for a real iCub.
-  std::array<int, 3> gyro_axis = {0, 1, 2};
-  std::array<double, 3> gyro_sign = {1.0, 1.0, 1.0};
+  // rate[i] = gyro_sign[i] * gyro[gyro_axis[i]]. The default is the iCub head IMU's frame
+  // (robot/icub_head.h), which `vorbench serve` publishes too.
+  std::array<int, 3> gyro_axis = kGyroAxisForJoint;
+  std::array<double, 3> gyro_sign = kGyroSignForJoint;
 };
 
 class YarpBackendImpl;
