@@ -107,6 +107,23 @@ TEST_F(ScenarioFiles, EveryShippedScenarioLoadsWithThePapersSettings) {
   }
 }
 
+TEST_F(ScenarioFiles, TheLongRunIsH150WithTwiceTheTrials) {
+  // scenarios/long/ is outside the default batch; its file is h150 run for 600 trials.
+  const Scenario h150 = load_scenario("h150", kScenariosDir, params_.registry);
+  const Scenario longer =
+      load_scenario(kScenariosDir + "/long/h150_600.yaml", "/nonexistent", params_.registry);
+  EXPECT_EQ(longer.name, "h150_600");
+  EXPECT_EQ(longer.trials, 2 * h150.trials);
+  EXPECT_EQ(longer.plane, h150.plane);
+  EXPECT_EQ(longer.peak_velocity_deg_s, h150.peak_velocity_deg_s);
+  EXPECT_EQ(longer.frequency_hz, h150.frequency_hz);
+  EXPECT_EQ(longer.seed, h150.seed);
+  EXPECT_EQ(longer.backend, h150.backend);
+  EXPECT_TRUE(longer.overrides.empty());
+  const std::vector<std::string> names = list_scenarios(kScenariosDir);
+  EXPECT_EQ(std::find(names.begin(), names.end(), "h150_600"), names.end());
+}
+
 TEST_F(ScenarioFiles, ANameOrAPathFindsTheFile) {
   const Scenario by_path =
       load_scenario(kScenariosDir + "/v60.yaml", "/nonexistent", params_.registry);
