@@ -216,6 +216,18 @@ ImportResult import_dumper_session(const ImportOptions& o) {
   const Scenario sc = load_scenario(o.scenario, o.scenarios_dir, registry);
   if (!(o.step_ms > 0)) throw std::invalid_argument("--step-ms must be > 0");
   if (o.out_dir.empty()) throw std::invalid_argument("an output directory (--out) is needed");
+  {
+    std::array<bool, 3> used{};
+    for (int j = 0; j < 3; ++j) {
+      const int a = o.gyro_axis[j];
+      if (a < 0 || a > 2 || used[a] || (o.gyro_sign[j] != 1.0 && o.gyro_sign[j] != -1.0))
+        throw std::invalid_argument(
+            "--gyro-axes must be a permutation of 0 1 2 and --gyro-signs three of 1 or -1 (the "
+            "gyro axis and sign of the neck's pitch, roll and yaw rates; iCub head IMU: 1 0 2 and "
+            "1 -1 1)");
+      used[a] = true;
+    }
+  }
 
   r.state_dir = o.state_dir;
   r.imu_dir = o.imu_dir;
@@ -294,10 +306,9 @@ ImportResult import_dumper_session(const ImportOptions& o) {
     std::vector<double> rate(imu.t_s.size());
     for (std::size_t j = 0; j < rate.size(); ++j) {
       HeadState h;
-      // The head IMU's frame (robot/icub_head.h), as the yarp backend maps it by default.
+      // The head IMU's frame (options.gyro_axis / gyro_sign; default robot/icub_head.h's).
       for (int i = 0; i < 3; ++i)
-        h.neck_vel_deg_s[i] =
-            robot::kGyroSignForJoint[i] * imu.values[j][robot::kGyroAxisForJoint[i]];
+        h.neck_vel_deg_s[i] = o.gyro_sign[i] * imu.values[j][o.gyro_axis[i]];
       rate[j] = h.head_velocity_deg_s(plane);
     }
     for (std::size_t j = 0; j < n; ++j) head[j] = interpolate(imu.t_s, rate, state.t_s[j]);

@@ -22,10 +22,12 @@
 // the IO-input columns are empty).
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
 #include "engine/vor_loop.h"
+#include "robot/icub_head.h"
 
 namespace vorbench::app {
 
@@ -38,6 +40,11 @@ struct ImportOptions {
   std::string out_dir;
   std::string stamp = "auto";  // tx | rx | auto (tx when every folder's lines carry it)
   double step_ms = 2.0;        // the grid the trials are resampled onto
+  // The gyro's axes onto the neck's pitch, roll, yaw rates: rate[j] = gyro_sign[j] *
+  // gyro[gyro_axis[j]]. Default: the iCub head IMU's frame (robot/icub_head.h), as the yarp
+  // backend reads it; a robot with another IMU mounting gives its own (a permutation, signs +-1).
+  std::array<int, 3> gyro_axis = robot::kGyroAxisForJoint;
+  std::array<double, 3> gyro_sign = robot::kGyroSignForJoint;
 };
 
 struct ImportResult {

@@ -24,7 +24,9 @@ using robot::Value;
 // Positions of the synthetic run's trials, at `rate_hz`, with `rest_s` of a still head before
 // the motion and after it; tx = t0 + t, rx 3 ms later.
 void write_session(const test::SyntheticRun& run, const std::string& session, double rate_hz,
-                   double rest_s, bool imu, robot::DumperStamp stamp = robot::DumperStamp::kTxRx) {
+                   double rest_s, bool imu, robot::DumperStamp stamp = robot::DumperStamp::kTxRx,
+                   std::array<int, 3> gyro_axis = robot::kGyroAxisForJoint,
+                   std::array<double, 3> gyro_sign = robot::kGyroSignForJoint) {
   const bool vertical = run.plane == "vertical";
   const int head_joint = vertical ? robot::kNeckPitch : robot::kNeckYaw;
   const int eye_joint = vertical ? robot::kEyesTilt : robot::kEyesVersion;
@@ -64,9 +66,10 @@ void write_session(const test::SyntheticRun& run, const std::string& session, do
     state.write(id, t0 + t, t0 + t + 0.003, joints);
     if (gyro) {
       List measures(12, Value::of_list({}));
-      // The head IMU's frame: the head's rate on the gyro axis robot/icub_head.h gives for it.
+      // The IMU's frame (default the iCub head IMU's, robot/icub_head.h): the head's rate on the
+      // gyro axis given for its joint.
       std::vector<double> xyz(3, 0.0);
-      xyz[robot::kGyroAxisForJoint[head_joint]] = robot::kGyroSignForJoint[head_joint] * head_v;
+      xyz[gyro_axis[head_joint]] = gyro_sign[head_joint] * head_v;
       measures[0] =
           Value::of_list({Value::of_list({Value::of_doubles(xyz), Value::float64(t0 + t)})});
       gyro->write(id, t0 + t, t0 + t + 0.003, measures);
@@ -154,6 +157,30 @@ TEST_F(ImportTest, TheVerticalPlaneReadsPitchAndTiltAndThePitchGyroAxis) {
   const ImportResult r = round_trip(*this, 3, 0.2, true, robot::DumperStamp::kTxRx, &c, true);
   EXPECT_EQ(r.head_velocity_source, "imu");
   EXPECT_LT(c.trace.rms_head_deg_s, 0.05);
+}
+
+TEST_F(ImportTest, AnotherImuMountingIsReadWithItsAxes) {
+  // A robot whose gyro reads yaw on -x: read in the default (iCub head) frame its yaw axis is
+  // still, and the import says it found no head cycle; with --gyro-axes 2 1 0 --gyro-signs 1 1 -1
+  // it round-trips.
+  test::SyntheticRun run;
+  run.trials = 3;
+  run.write(dir("original"));
+  write_session(run, dir("session"), 100.0, 0.2, true, robot::DumperStamp::kTxRx, {2, 1, 0},
+                {1.0, 1.0, -1.0});
+  ImportOptions o = options(dir("session"), dir("default_frame"));
+  EXPECT_NE(error_of(o).find("no whole head cycle"), std::string::npos) << error_of(o);
+  o.out_dir = dir("own_frame");
+  o.gyro_axis = {2, 1, 0};
+  o.gyro_sign = {1.0, 1.0, -1.0};
+  import_dumper_session(o);
+  const Comparison right = compare_run_dirs(dir("original"), dir("own_frame"), {});
+  EXPECT_LT(right.trace.rms_head_deg_s, 0.05);
+  o.gyro_axis = {0, 0, 2};
+  EXPECT_NE(error_of(o).find("--gyro-axes must be a permutation"), std::string::npos);
+  o.gyro_axis = {2, 1, 0};
+  o.gyro_sign = {1.0, 0.5, 1.0};
+  EXPECT_NE(error_of(o).find("--gyro-signs"), std::string::npos);
 }
 
 TEST_F(ImportTest, OneStampPerLineIsReadAsTheDumperWritesIt) {
