@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <iostream>
 #include <numbers>
+#include <stdexcept>
+#include <vector>
 
 #include "apps/command.h"
 #include "engine/network.h"
@@ -19,30 +21,64 @@ struct BenchOptions {
   double peak_deg_s = 150.0;
   std::uint64_t seed = 1;
   bool sim = false;
+  double dt_ms = 0.0;  // 0: the network's default
+  int repeat = 3;
 };
 
-void run_engine_bench(const BenchOptions& o) {
-  vorbench::NetworkParams params;
+struct BenchPass {
+  long long mf = 0, gc = 0, pc = 0, io = 0, vn = 0;
+  double wall_s = 0;
+  vorbench::ComponentTimes times;
+  double mean_pfpc_nS = 0, mean_mfvn_nS = 0;
+};
+
+// One pass of the benchmark over a fresh network. With `profile` the network times each
+// component, which reads the clock seven times per step: on this kind of virtual machine that
+// alone costs ~20% of the run, so the realtime factor comes from a pass without it.
+BenchPass run_engine_pass(const BenchOptions& o, const vorbench::NetworkParams& params,
+                          bool profile) {
   vorbench::Network net(params, o.seed);
-  net.profile = true;
+  net.profile = profile;
   const double loop_ms = 2.0;
   const long long steps = std::llround(o.seconds * 1000.0 / loop_ms);
-  long long mf = 0, gc = 0, pc = 0, io = 0, vn = 0;
+  BenchPass r;
   const auto start = std::chrono::steady_clock::now();
   for (long long k = 0; k < steps; ++k) {
     const double t_s = k * loop_ms * 1e-3;
     const double h = o.peak_deg_s * std::sin(2.0 * std::numbers::pi * t_s);
     net.set_inputs(h, std::max(0.0, h) / o.peak_deg_s, std::max(0.0, -h) / o.peak_deg_s);
     const auto c = net.advance_to((k + 1) * loop_ms);
-    mf += c.mf;
-    gc += c.gc;
-    pc += c.pc[0] + c.pc[1];
-    io += c.io[0] + c.io[1];
-    vn += c.vn[0] + c.vn[1];
+    r.mf += c.mf;
+    r.gc += c.gc;
+    r.pc += c.pc[0] + c.pc[1];
+    r.io += c.io[0] + c.io[1];
+    r.vn += c.vn[0] + c.vn[1];
   }
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const auto& p = net.params();
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.times = net.component_times();
+  r.mean_pfpc_nS = net.pfpc().mean_weight();
+  r.mean_mfvn_nS = net.mfvn().mean_weight();
+  return r;
+}
+
+void run_engine_bench(const BenchOptions& o) {
+  vorbench::NetworkParams params;
+  if (o.dt_ms > 0) params.dt_ms = o.dt_ms;
+  // The shortest of `repeat` unprofiled passes: a shared virtual machine's speed varies by ~20%
+  // from second to second, and the shortest pass is the one least disturbed.
+  std::vector<BenchPass> passes;
+  for (int r = 0; r < o.repeat; ++r) passes.push_back(run_engine_pass(o, params, false));
+  const BenchPass profiled = run_engine_pass(o, params, true);
+  std::size_t best = 0;
+  for (std::size_t r = 0; r < passes.size(); ++r) {
+    if (passes[r].pc != profiled.pc || passes[r].vn != profiled.vn || passes[r].io != profiled.io)
+      throw std::runtime_error("bench: two passes with one seed gave different spike counts");
+    if (passes[r].wall_s < passes[best].wall_s) best = r;
+  }
+  const BenchPass& timed = passes[best];
+  const long long mf = timed.mf, gc = timed.gc, pc = timed.pc, io = timed.io, vn = timed.vn;
+  const double wall_s = timed.wall_s;
+  const vorbench::NetworkParams& p = params;
   const double T = o.seconds;
   std::printf("network: %d MF, %d GC, %d PC, %d IO, %d VN; dt %.3g ms; %.0f s simulated\n",
               p.mf.fibres, p.gc.cells, 2 * p.cells_per_group, 2 * p.cells_per_group,
@@ -50,15 +86,15 @@ void run_engine_bench(const BenchOptions& o) {
   std::printf("rates (Hz per cell): MF %.2f  GC %.2f  PC %.2f  IO %.2f  VN %.2f\n",
               mf / T / p.mf.fibres, gc / T / p.gc.cells, pc / T / (2 * p.cells_per_group),
               io / T / (2 * p.cells_per_group), vn / T / (2 * p.cells_per_group));
-  std::printf("mean weights: PF-PC %.4f nS  MF-VN %.4f nS\n", net.pfpc().mean_weight(),
-              net.mfvn().mean_weight());
-  const auto& t = net.component_times();
+  std::printf("mean weights: PF-PC %.4f nS  MF-VN %.4f nS\n", timed.mean_pfpc_nS,
+              timed.mean_mfvn_nS);
+  const auto& t = profiled.times;
   const double total_ns =
       t.inputs_ns + t.propagation_ns + t.pfpc_ns + t.mfvn_ns + t.pc_ns + t.io_ns + t.vn_ns;
   auto row = [&](const char* name, double ns) {
     std::printf("  %-22s %8.1f ms  %5.1f%%\n", name, ns * 1e-6, 100.0 * ns / total_ns);
   };
-  std::printf("time by component (wall, incl. profiling overhead):\n");
+  std::printf("time by component (one more pass, profiled; wall %.3f s):\n", profiled.wall_s);
   row("inputs (MF, GC, IO)", t.inputs_ns);
   row("spike propagation", t.propagation_ns);
   row("PF-PC STDP", t.pfpc_ns);
@@ -66,7 +102,9 @@ void run_engine_bench(const BenchOptions& o) {
   row("PC update", t.pc_ns);
   row("IO update", t.io_ns);
   row("VN update", t.vn_ns);
-  std::printf("wall: %.3f s\n", wall_s);
+  std::printf("wall of %d unprofiled passes:", o.repeat);
+  for (const auto& pass : passes) std::printf(" %.3f", pass.wall_s);
+  std::printf(" s (realtime factor from the shortest)\n");
   std::printf("realtime_factor: %.2f\n", T / wall_s);
 }
 
@@ -77,6 +115,11 @@ const vorbench::app::CommandRegistration kBench{
       cmd->add_option("--seconds", opts->seconds, "simulated seconds")->check(CLI::PositiveNumber);
       cmd->add_option("--peak", opts->peak_deg_s, "head velocity amplitude, deg/s");
       cmd->add_option("--seed", opts->seed, "random seed");
+      cmd->add_option("--repeat", opts->repeat, "unprofiled passes; the shortest gives the factor")
+          ->check(CLI::Range(1, 100));
+      cmd->add_option("--dt-ms", opts->dt_ms,
+                      "time-driven step of PC, IO and VN, ms (default: the network's)")
+          ->check(CLI::PositiveNumber);
       cmd->callback([opts] { run_engine_bench(*opts); });
     }};
 

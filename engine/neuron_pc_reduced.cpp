@@ -334,21 +334,22 @@ void PcReducedLayer::leaving_spike(double t_ms, std::vector<int>* spiking,
 namespace {
 // kFineSubsteps sub-steps of `count` gathered near-threshold cells, vectorised across the
 // cells. A cell that crosses keeps its crossing sub-step's start and end (crossed = 1, sub =
-// its index) and is frozen from then on; the others end the step in v, c, m.
+// its index); the others end the step in v, c, m.
 // The gate tables' decay is for one sub-step hf.
-void pc_near_substeps(const PcReducedParams p, const GateTableView ca, const GateTableView mt,
-                      int count, double hf, double de, double di, double* __restrict v,
-                      double* __restrict c, double* __restrict m, double* __restrict ge,
-                      double* __restrict gi, double* __restrict crossed, double* __restrict sub,
-                      double* __restrict v0, double* __restrict v1, double* __restrict v_inf,
-                      double* __restrict rate, double* __restrict c0, double* __restrict m0,
-                      int substeps) {
+// Not inlined: inlined into near_threshold() the restrict pointers lose their meaning and the
+// loop no longer vectorises.
+[[gnu::noinline]] void pc_near_substeps(
+    const PcReducedParams p, const GateTableView ca, const GateTableView mt, int count, double hf,
+    double de, double di, double* __restrict v, double* __restrict c, double* __restrict m,
+    double* __restrict ge, double* __restrict gi, double* __restrict crossed,
+    double* __restrict sub, double* __restrict v0, double* __restrict v1, double* __restrict v_inf,
+    double* __restrict rate, double* __restrict c0, double* __restrict m0, int substeps) {
   for (int q = 0; q < count; ++q) crossed[q] = 0.0;
   for (int s = 0; s < substeps; ++s) {
     for (int q = 0; q < count; ++q) {
       const PcUpdate u = pc_update(p, v[q], c[q], m[q], ge[q], gi[q], hf);
       const bool alive = crossed[q] == 0.0;
-      const bool cross_now = alive && u.v >= p.v_threshold_mV;
+      const bool cross_now = alive & (u.v >= p.v_threshold_mV);  // & not &&: no branch
       v0[q] = cross_now ? v[q] : v0[q];
       v1[q] = cross_now ? u.v : v1[q];
       v_inf[q] = cross_now ? u.v_inf : v_inf[q];
@@ -359,10 +360,12 @@ void pc_near_substeps(const PcReducedParams p, const GateTableView ca, const Gat
       const double v_mean = 0.5 * (v[q] + u.v);
       const GridPoint g = ca.locate(v_mean);
       const double c1 = ca.relax_fixed_step(c[q], g), m1 = mt.relax_fixed_step(m[q], g);
-      const bool go_on = alive && !cross_now;
-      v[q] = go_on ? u.v : v[q];
-      c[q] = go_on ? c1 : c[q];
-      m[q] = go_on ? m1 : m[q];
+      // A crossed cell's v, c, m are not read after the loop (its crossing sub-step is kept
+      // above), so they go on unconditionally: a select would let the compiler sink the gate
+      // tables' loads under a condition, which stops the loop from vectorising.
+      v[q] = u.v;
+      c[q] = c1;
+      m[q] = m1;
       crossed[q] = cross_now ? 1.0 : crossed[q];
       ge[q] *= de;
       gi[q] *= di;
