@@ -46,6 +46,7 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
       g_gap_nS_(n, 0.0),
       gap_drive_(n, 0.0),
       v_avg_(n),
+      dv_last_(n, 0.0),
       prev_spike_start_ms_(n) {
   params.validate();
   require_positive("dt_ms", dt);
@@ -271,28 +272,39 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   double* pts = v_points_.data();  // V of every cell at the k + 1 sub-step boundaries
   std::copy(v_mV.begin(), v_mV.end(), pts);
   // Eq. (11) couples the cells both ways, so each cell needs its neighbours' voltages during the
-  // step. Predictor: all sub-steps with the junctions at the start-of-step voltages.
-  accumulate_coupling(pts);
-  for (int s = 0; s < k; ++s) free_substep_all(s, pts + s * n, pts + (s + 1) * n);
-  // Triangular spikes are known exactly: overwrite the predicted points of spiking cells.
+  // step. With one sub-step (the default at dt 0.25 ms) the junctions take each cell's mean
+  // voltage over the step predicted from the last step's change, V + dV_last / 2 (exact inside a
+  // triangular spike): one pass. Against the predictor-corrector below it halves the IO's cost,
+  // keeps the RK4 checks (tests/engine/neuron_reference_test: 0.027 and 0.037 ms, before 0.017
+  // and 0.038) and moves the network's IO rate towards its fine-step value (bench, 10 s: 4.25 Hz
+  // at 0.25 ms, 4.31 / 4.34 Hz at 0.125 / 0.0625 ms, 4.10 Hz with the predictor-corrector).
+  // With several sub-steps: a predictor with the junctions at the start-of-step voltages, then
+  // a corrector sub-step by sub-step at the mean voltages of the parabola through the
+  // predicted points.
   in_spike_.clear();
   for (int i = 0; i < n; ++i)
     if (spike_start_ms[i] + p.spike_duration_ms > t_ms) in_spike_.push_back(i);
-  for (int i : in_spike_) {
-    for (int s = 1; s <= k; ++s) {
-      const double since = t_ms + s * hs - spike_start_ms[i];
-      pts[s * n + i] = since <= p.spike_duration_ms ? triangle_.voltage_mV(since) : p.e_leak_mV;
-    }
-  }
-  // Corrector, sub-step by sub-step: the junctions at each cell's mean voltage over the
-  // sub-step (from the parabola through the predicted points; exact inside a triangle).
-  std::copy(pts, pts + n, v_corr_.begin());
-  for (int s = 0; s < k; ++s) {
-    parabola_averages(n, k, s, pts, v_avg_.data());
-    for (int i : in_spike_)  // cells in (or just out of) a triangular spike: exact
-      v_avg_[i] = substep_average_mV(i, s, t_ms);
+  std::copy(v_mV.begin(), v_mV.end(), v_corr_.begin());
+  if (k == 1) {
+    for (int i = 0; i < n; ++i) v_avg_[i] = pts[i] + 0.5 * dv_last_[i];
+    for (int i : in_spike_) v_avg_[i] = substep_average_mV(i, 0, t_ms);
     accumulate_coupling(v_avg_.data());
-    free_substep_all(s, v_corr_.data() + s * n, v_corr_.data() + (s + 1) * n);
+    free_substep_all(0, v_corr_.data(), v_corr_.data() + n);
+  } else {
+    accumulate_coupling(pts);
+    for (int s = 0; s < k; ++s) free_substep_all(s, pts + s * n, pts + (s + 1) * n);
+    for (int i : in_spike_) {
+      for (int s = 1; s <= k; ++s) {
+        const double since = t_ms + s * hs - spike_start_ms[i];
+        pts[s * n + i] = since <= p.spike_duration_ms ? triangle_.voltage_mV(since) : p.e_leak_mV;
+      }
+    }
+    for (int s = 0; s < k; ++s) {
+      parabola_averages(n, k, s, pts, v_avg_.data());
+      for (int i : in_spike_) v_avg_[i] = substep_average_mV(i, s, t_ms);
+      accumulate_coupling(v_avg_.data());
+      free_substep_all(s, v_corr_.data() + s * n, v_corr_.data() + (s + 1) * n);
+    }
   }
   // Slow path: cells inside or leaving a triangular spike, and cells that come near threshold
   // (re-integrated with kFineSubsteps sub-steps, neighbours' voltages followed through the
@@ -341,6 +353,11 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
     spiking->push_back(cell);
     spike_times_ms->push_back(t_spike);
   }
+  // The next step's predictor: this step's change, none across a spike (the triangle's
+  // voltage is known exactly there).
+  for (int i = 0; i < n; ++i) dv_last_[i] = v_mV[i] - pts[i];
+  for (int i : in_spike_) dv_last_[i] = 0.0;
+  for (const auto& sp : step_spikes_) dv_last_[sp.first] = 0.0;
   for (int i = 0; i < n; ++i) {
     g_ampa_nS[i] *= ampa_.decay;
     g_gaba_nS[i] *= gaba_.decay;

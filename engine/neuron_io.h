@@ -82,6 +82,7 @@ struct IoLayer {
   std::vector<double> sub_decay_ampa_, sub_decay_gaba_;  // decay from step start to sub-step s
   std::vector<double> v_points_, v_corr_;  // predicted / corrected V at sub-step boundaries
   std::vector<double> v_avg_;
+  std::vector<double> dv_last_;  // last step's fast-path voltage change (coupling predictor)
   std::vector<double> prev_spike_start_ms_;          // before this step's fine path
   std::vector<std::pair<int, double>> step_spikes_;  // spikes of the current step
   std::vector<int> redo_;
