@@ -274,10 +274,10 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // Eq. (11) couples the cells both ways, so each cell needs its neighbours' voltages during the
   // step. With one sub-step (the default at dt 0.25 ms) the junctions take each cell's mean
   // voltage over the step predicted from the last step's change, V + dV_last / 2 (exact inside a
-  // triangular spike): one pass. Against the predictor-corrector below it halves the IO's cost,
-  // keeps the RK4 checks (tests/engine/neuron_reference_test: 0.027 and 0.037 ms, before 0.017
-  // and 0.038) and moves the network's IO rate towards its fine-step value (bench, 10 s: 4.25 Hz
-  // at 0.25 ms, 4.31 / 4.34 Hz at 0.125 / 0.0625 ms, 4.10 Hz with the predictor-corrector).
+  // triangular spike): one pass. Against the predictor-corrector below it halves the IO's
+  // fast-path cost, keeps the RK4 checks (kMaxSubstepMs) and moves the network's IO rate towards
+  // its fine-step value (bench, 10 s: 4.25 Hz at 0.25 ms, 4.31 / 4.34 Hz at 0.125 / 0.0625 ms,
+  // 4.10 Hz with the predictor-corrector).
   // With several sub-steps: a predictor with the junctions at the start-of-step voltages, then
   // a corrector sub-step by sub-step at the mean voltages of the parabola through the
   // predicted points.

@@ -55,11 +55,16 @@ struct IoLayer {
   int size() const { return static_cast<int>(v_mV.size()); }
 
   // Fast-path sub-step bound: one sub-step at dt 0.25 ms. Against the RK4 reference
-  // (tests/engine/neuron_reference_test) this gives 0.017 / 0.038 ms (pair / four cells) where
-  // two sub-steps give 0.012 / 0.034 ms; the tolerance is 0.1 ms.
+  // (tests/engine/neuron_reference_test) this gives 0.024 / 0.043 ms (pair / four cells); the
+  // tolerance is 0.1 ms.
   static constexpr double kMaxSubstepMs = 0.25;
-  static constexpr int kFineSubsteps = 4;           // sub-steps of a step near threshold
-  static constexpr double kCrossingMarginMv = 1.0;  // "near threshold" band
+  static constexpr int kFineSubsteps = 4;  // sub-steps of a step near threshold
+  // "Near threshold" band: a cell whose step ends within it on the way down may have crossed
+  // inside the step. The overshoot of an interior maximum over the step's ends is about
+  // (h / 2)^2 |V''| / 2: 0.08 mV at h = 0.25 ms for |V''| = 10 mV/ms^2, the IO's largest under
+  // 1 ms AMPA input; 0.25 mV covers three times that. (1 mV sent ~3 cells per step through the
+  // fine path, a fifth of the IO's cost, for hovering cells that never crossed.)
+  static constexpr double kCrossingMarginMv = 0.25;
 
   IoParams params;
   double dt_ms;
