@@ -13,6 +13,9 @@ void Calibration::validate() const {
   require_param(std::isfinite(teaching_w_nS) && teaching_w_nS >= 0, "calibration.teaching_w_nS",
                 teaching_w_nS, "must be a finite number >= 0");
   require_positive("calibration.error_full_scale_fraction", error_full_scale_fraction);
+  require_param(std::isfinite(error_full_scale_min_deg_s) && error_full_scale_min_deg_s >= 0,
+                "calibration.error_full_scale_min_deg_s", error_full_scale_min_deg_s,
+                "must be a finite number >= 0");
   require_positive("calibration.decoder_deg_s_per_spike", decoder_deg_s_per_spike);
 }
 
@@ -26,6 +29,8 @@ void Calibration::register_params(ParamRegistry& r, const std::string& p) {
   r.add_double(
       p + "error_full_scale_fraction", &error_full_scale_fraction, 1e-3, 100,
       "retinal slip giving a normalised error of 1, as a fraction of the peak head velocity");
+  r.add_double(p + "error_full_scale_min_deg_s", &error_full_scale_min_deg_s, 0, 1000,
+               "lower bound of that full scale, deg/s");
   r.add_double(p + "decoder_deg_s_per_spike", &decoder_deg_s_per_spike, 1e-6, 1e4,
                "eq. (2) alpha: deg/s of cerebellar output per VN spike per 2 ms step");
 }

@@ -2,11 +2,12 @@
 // numbers, and why. See shared/reference/cerebellar-model.md, "Calibration": with Table I's
 // weights and the published constants, each PC receives ~8 nS of mean PF excitation against a
 // 0.15 nS leak and fires at ~340 Hz; the PC->VN inhibition then silences the VN and MF-VN LTD
-// beats LTP, so nothing can be learned. Table I's structure and the paper's learning amplitudes
-// are kept; the values below close the loop. Each is a parameter (`calibration.*`) that a
+// beats LTP, so nothing can be learned. Table I's structure, the MF-VN amplitudes and the
+// PF-PC LTD amplitude are kept; the values below (and the PF-PC LTP amplitude and kernel peak,
+// whose balance the paper's reported CF rates cannot hold) close the loop. Each is a parameter (`calibration.*`) that a
 // scenario or `--set` can change; the README lists them with the measurements behind them.
 //
-// Three more departures live with the parameters they change, marked "calibrated":
+// More departures live with the parameters they change, marked "calibrated":
 // - network.pc.g_m_mS_cm2 = 0.05 (EDLUT 0.75): with 0.75 the M current saturates at ~10 Hz and the
 //   PC's rate jumps from silence to ~250 Hz within 0.5 nS of PF weight (3.5 -> 4.0 nS); with 0.05
 //   and the PF efficacy below it rises gradually (~50 Hz at 3.2 nS, ~100 Hz at the initial 4 nS,
@@ -17,6 +18,25 @@
 // - loop.mf_lead_ms = 40: the MF pattern (generated from the known head motion, as in the
 //   paper) leads the head velocity by about the oculomotor plant's lag at 1 Hz (T2 = 50 ms:
 //   17 deg = 48 ms), which the MF-VN pathway, unlike the timed PF-PC pathway, cannot learn.
+// - plasticity.pfpc_beta_nS = 0.010 (paper 0.0184) and plasticity.pfpc_kernel_peak_ms = 125
+//   (paper 100), engine/stdp_pfpc.h. Two measured failures of the paper's values, one each:
+//   * The balance (the paper's reported end state is not a fixed point of its own rule).
+//     A PF-PC weight stands still only where the CF fires at
+//     beta / (|alpha| K) in the kernel's window (K: the kernel's integral, 54.7 ms at a 100 ms
+//     peak). With the paper's amplitudes that is 11.07 Hz: the weights that must stay low to
+//     disinhibit the VN need ~11 Hz of CF, i.e. a residual error, and the network settles at
+//     gain ~0.87 with CF 4-6 Hz (the paper reports 1-2 Hz). beta = 0.010 with the peak below
+//     puts the balance at 0.010 / (0.0304 x 68.3 ms) = 4.8 Hz; the CF then fires that in the
+//     half cycle whose weights are held low, ~1-2 Hz averaged. alpha, the LTD the CF teaches
+//     with, is the paper's.
+//   * The timing. The kernel must anticipate the whole loop from a PF volley to the error the
+//     olive sees: 100 ms of sensorimotor delay plus the plant's and the synapses' lag (at 7 Hz
+//     the plant alone adds 26 ms). With the peak at 100 ms and interior (unsaturated) weights,
+//     the learning is an iterative controller whose phase error reaches 90 deg near 7 Hz, and
+//     the PF-PC maps grow a 7 cycles-per-trial ripple (measured: 1.4 nS, MAE 0.76 of the first
+//     trial's on h30). 120-130 ms removes it; 125 ms is the middle.
+// - calibration.error_full_scale_min_deg_s = 5 (below).
+//   The README's Calibration and Results sections give the sweeps behind these numbers.
 #pragma once
 
 #include <string>
@@ -40,6 +60,10 @@ struct Calibration {
   // Retinal slip that maps to a normalised error of 1 (the IO teaching input), as a fraction of
   // the scenario's peak head velocity (errors beyond it saturate at 1).
   double error_full_scale_fraction = 0.1;
+  // ... but never below this slip, deg/s: the VN's spike-count output carries ~2-3 deg/s of
+  // noise (eq. 2 at 4 deg/s per spike per step, filtered by the plant); a full scale near it,
+  // as 10% of a 30 deg/s scenario would be, lets that noise drive the olive everywhere.
+  double error_full_scale_min_deg_s = 5.0;
   // Eq. (2)'s kernel amplitude alpha: deg/s of cerebellar output per VN spike per 2 ms step.
   double decoder_deg_s_per_spike = 4.0;
 

@@ -2,8 +2,9 @@
 //
 //   LTD at a climbing-fibre spike on PC i:  dw_ij = alpha * sum_{PF j spikes t_s <= t_CF} k((t_CF -
 //   t_s) / tau) LTP at each spike of PF j:              dw_ij = beta            (for every PC i it
-//   contacts) k(x) = F exp(-x) sin(x)^10,  tau = 100 ms / atan(10) so the kernel peaks 100 ms
-//   before the CF spike, F so that the peak is 1; weights clipped to [w_min, w_max].
+//   contacts) k(x) = F exp(-x) sin(x)^10,  tau = peak / atan(10) so the kernel peaks `peak`
+//   before the CF spike (paper: 100 ms), F so that the peak is 1; weights clipped to
+//   [w_min, w_max]. The defaults of beta and the peak are calibrated: engine/calibration.h.
 //
 // sin^10 x = (252 - 420 cos 2x + 240 cos 4x - 90 cos 6x + 20 cos 8x - 2 cos 10x) / 1024, so
 // k(x) = F/1024 Re sum_m a_m exp((-1 + 2mi) x): the convolution of a PF's spike train with the
@@ -21,9 +22,9 @@ namespace vorbench {
 class ParamRegistry;
 
 struct PfPcRuleParams {
-  double alpha_nS = -0.0304;  // LTD amplitude (paper)
-  double beta_nS = 0.0184;    // LTP amplitude (paper)
-  double kernel_peak_ms = 100.0;
+  double alpha_nS = -0.0304;      // LTD amplitude (paper)
+  double beta_nS = 0.010;         // LTP amplitude (calibrated; paper 0.0184), engine/calibration.h
+  double kernel_peak_ms = 125.0;  // kernel peak (calibrated; paper 100 ms), engine/calibration.h
   double w_min_nS = 0.0;
   double w_max_nS = 10.0;
 

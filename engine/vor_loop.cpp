@@ -130,8 +130,9 @@ VorLoop::VorLoop(const ExperimentConfig& config, const HeadMotion& motion, HeadB
   require_positive("peak_velocity_deg_s", motion.peak_velocity_deg_s);
   steps_per_trial_ = std::llround(1.0 / motion.frequency_hz / step_s_);
   delay_steps_ = std::llround(config.loop.sensorimotor_delay_ms / config.loop.step_ms);
-  error_full_scale_deg_s_ =
-      config.network.calibration.error_full_scale_fraction * motion.peak_velocity_deg_s;
+  const Calibration& cal = config.network.calibration;
+  error_full_scale_deg_s_ = std::max(cal.error_full_scale_fraction * motion.peak_velocity_deg_s,
+                                     cal.error_full_scale_min_deg_s);
   backend_.start(motion_);
 }
 

@@ -13,6 +13,7 @@ namespace {
 
 TEST(PfPcKernel, PeaksOneHundredMillisecondsBeforeTheClimbingFibreSpike) {
   PfPcRuleParams p;
+  p.kernel_peak_ms = 100.0;  // the paper's (the default is calibrated: engine/calibration.h)
   double best_ms = 0, best = -1;
   for (double d = 0; d <= 400; d += 0.01) {
     const double k = pfpc_kernel(p, d);
@@ -140,19 +141,41 @@ TEST(MfVnKernel, IsSymmetricAndMatchesEquation24) {
 // beta - |alpha| K r per trial, K = integral of the kernel = tau F 10! / prod_{k=1..5}(1 + 4k^2)
 // (the Laplace transform of sin^10 at 1). With the paper's amplitudes the weights stand still
 // only at r = beta / (|alpha| K) = 11.07 Hz of climbing-fibre activity; below it they creep up.
-// (This is why a learned state with CF rates of 1-2 Hz is a transient: see README, Calibration.)
-TEST(PfPcPlasticity, WeightsStandStillAtTheAnalyticClimbingFibreRate) {
-  PfPcRuleParams p;
-  p.w_max_nS = 1e6;  // no clipping: the drift is measured, not bounded
+// (This is why the paper's values cannot hold a learned state at CF rates of 1-2 Hz, and why
+// beta and the kernel peak are calibrated: engine/calibration.h, README "Calibration".)
+double kernel_integral_s(const PfPcRuleParams& p) {
   const double x_peak = std::atan(10.0);
   const double peak_factor = 1.0 / (std::exp(-x_peak) * std::pow(std::sin(x_peak), 10));
   double laplace_sin10 = 3628800.0;  // 10!
   for (int k = 1; k <= 5; ++k) laplace_sin10 /= 1.0 + 4.0 * k * k;
-  const double kernel_integral_s = p.tau_ms() * 1e-3 * peak_factor * laplace_sin10;
-  const double balance_hz = p.beta_nS / (-p.alpha_nS * kernel_integral_s);
-  EXPECT_NEAR(balance_hz, 11.07, 0.01);
+  return p.tau_ms() * 1e-3 * peak_factor * laplace_sin10;
+}
 
-  for (const double cf_hz : {0.5 * balance_hz, balance_hz, 2.0 * balance_hz}) {
+double balance_hz(const PfPcRuleParams& p) {
+  return p.beta_nS / (-p.alpha_nS * kernel_integral_s(p));
+}
+
+TEST(PfPcPlasticity, BalanceRateOfThePaperAndOfTheCalibratedDefaults) {
+  PfPcRuleParams paper;
+  paper.beta_nS = 0.0184;
+  paper.kernel_peak_ms = 100.0;
+  EXPECT_NEAR(balance_hz(paper), 11.07, 0.01);
+  EXPECT_NEAR(balance_hz(PfPcRuleParams{}), 4.81, 0.01);  // engine/calibration.h
+}
+
+// The drift is checked at the paper's values and at the defaults.
+class PfPcBalance : public ::testing::TestWithParam<bool> {};
+
+TEST_P(PfPcBalance, WeightsStandStillAtTheAnalyticClimbingFibreRate) {
+  PfPcRuleParams p;
+  if (GetParam()) {
+    p.beta_nS = 0.0184;
+    p.kernel_peak_ms = 100.0;
+  }
+  p.w_max_nS = 1e6;  // no clipping: the drift is measured, not bounded
+  const double k_s = kernel_integral_s(p), r_hz = balance_hz(p);
+
+  for (const double cf_hz : {0.5 * r_hz, r_hz, 2.0 * r_hz}) {
     PfPcPlasticity rule(p, 1, 1, 500.0);
     const int trials = 400;
     // The PF fires 200 ms into each 1 s trial; the CF fires regularly at a period that does not
@@ -172,10 +195,15 @@ TEST(PfPcPlasticity, WeightsStandStillAtTheAnalyticClimbingFibreRate) {
       next_cf_ms += cf_period_ms;
     }
     const double drift_per_trial = (rule.weight(0, 0) - 500.0) / trials;
-    const double expected = p.beta_nS + p.alpha_nS * kernel_integral_s * cf_hz;
+    const double expected = p.beta_nS + p.alpha_nS * k_s * cf_hz;
     EXPECT_NEAR(drift_per_trial, expected, 0.01 * p.beta_nS) << "CF at " << cf_hz << " Hz";
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(PaperAndDefaults, PfPcBalance, ::testing::Values(true, false),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                           return info.param ? "Paper" : "CalibratedDefaults";
+                         });
 
 }  // namespace
 }  // namespace vorbench
