@@ -15,9 +15,11 @@
 // - network.mf.band_sigma_deg_s = 15, network.mf.peak_rate_hz = 300 (the paper gives neither):
 //   overlapping bands give each fibre enough spikes per trial for MF-VN learning to consolidate
 //   within the 300 trials, and the VN a graded drive.
-// - loop.mf_lead_ms = 40: the MF pattern (generated from the known head motion, as in the
+// - loop.mf_lead_ms = 45: the MF pattern (generated from the known head motion, as in the
 //   paper) leads the head velocity by about the oculomotor plant's lag at 1 Hz (T2 = 50 ms:
 //   17 deg = 48 ms), which the MF-VN pathway, unlike the timed PF-PC pathway, cannot learn.
+//   (40 ms with the paper's PF-PC values; 45 with the calibrated rule below, measured over four
+//   seeds: mean last-trial MAE ratio of the 30 deg/s scenario 0.18 against 0.22.)
 // - plasticity.pfpc_beta_nS = 0.010 (paper 0.0184) and plasticity.pfpc_kernel_peak_ms = 125
 //   (paper 100), engine/stdp_pfpc.h. Two measured failures of the paper's values, one each:
 //   * The balance (the paper's reported end state is not a fixed point of its own rule).

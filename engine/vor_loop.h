@@ -39,7 +39,7 @@ struct LoopParams {
   double technological_delay_ms = 15.0;  // transport between robot and network (paper: 15 ms)
   // The MF pattern encodes the head velocity this far ahead of the network's time (the pattern is
   // generated from the known head motion, as in the paper; 0 = in phase).
-  double mf_lead_ms = 40.0;  // calibrated, see engine/calibration.h
+  double mf_lead_ms = 45.0;  // calibrated, see engine/calibration.h
   VorPlantParams plant;
 
   void validate() const;

@@ -1,5 +1,5 @@
 # h150 run for 600 trials (twice the paper's 300): shows where the network settles after the
-# transient of trials ~90-150 (README, Results). Not part of the default batch (not in scenarios/).
+# first 300 trials (README, Results). Not part of the default batch (not in scenarios/).
 # The head turns about neck_yaw with velocity 150 sin(2 pi t) deg/s, i.e. an amplitude of
 # 150 / (2 pi) = 23.9 deg (neck_yaw's range is -45..45 deg); the cerebellum learns to
 # counter-rotate the eyes (gain 1, phase 180 deg) over 300 one-second trials.
