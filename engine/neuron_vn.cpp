@@ -50,6 +50,7 @@ VnLayer::VnLayer(const VnParams& p, int n, double dt)
       dv_next_mV_(n),
       slow_(n),
       slow_flag_(n) {
+  fine_.resize(n);
   params.validate();
   require_positive("dt_ms", dt);
   nmda_block_table_ = VoltageTable(nmda_block);
@@ -57,6 +58,13 @@ VnLayer::VnLayer(const VnParams& p, int n, double dt)
   ampa_fine_ = SynapseStep(dt / kFineSubsteps, p.tau_ampa_ms);
   nmda_fine_ = SynapseStep(dt / kFineSubsteps, p.tau_nmda_ms);
   gaba_fine_ = SynapseStep(dt / kFineSubsteps, p.tau_gaba_ms);
+}
+
+void VnLayer::FineBatch::resize(int n) {
+  cell.resize(n);
+  for (auto* x : {&segment_start, &v, &slope, &ga, &gn, &gg, &fa, &fn, &fg, &da, &dn, &dg, &hf,
+                  &crossed, &sub, &v0, &v1, &v_inf, &rate})
+    x->resize(n);
 }
 
 void VnLayer::set_substeps(int count) {
@@ -120,6 +128,41 @@ void vn_fast_substep(const VnParams p, const VoltageTableView block, int n, doub
     v_sub[i] = v1;
   }
 }
+
+// kFineSubsteps sub-steps of `count` gathered slow cells, vectorised across the cells: each with
+// its own sub-step length and synapse factors. A cell that crosses keeps its crossing sub-step's
+// start and end (crossed = 1, sub = its index); its running state goes on unconditionally but is
+// not read afterwards (a select would keep the table lookup from vectorising). Not inlined:
+// inlined, the restrict pointers lose their meaning and the loop no longer vectorises.
+[[gnu::noinline]] void vn_fine_substeps(
+    const VnParams p, const VoltageTableView block, int count, int substeps, double* __restrict v,
+    double* __restrict slope, double* __restrict ga, double* __restrict gn, double* __restrict gg,
+    const double* __restrict fa, const double* __restrict fn, const double* __restrict fg,
+    const double* __restrict da, const double* __restrict dn, const double* __restrict dg,
+    const double* __restrict hf, double* __restrict crossed, double* __restrict sub,
+    double* __restrict v0, double* __restrict v1, double* __restrict v_inf,
+    double* __restrict rate) {
+  for (int q = 0; q < count; ++q) crossed[q] = 0.0;
+  for (int s = 0; s < substeps; ++s) {
+    for (int q = 0; q < count; ++q) {
+      const double vq = v[q];
+      const VnUpdate u = vn_update(p, vq, ga[q] * fa[q], gn[q] * fn[q], gg[q] * fg[q],
+                                   block.at(vq + 0.5 * slope[q]), hf[q]);
+      const bool cross_now = (crossed[q] == 0.0) & (u.v >= p.v_threshold_mV);
+      v0[q] = cross_now ? vq : v0[q];
+      v1[q] = cross_now ? u.v : v1[q];
+      v_inf[q] = cross_now ? u.v_inf : v_inf[q];
+      rate[q] = cross_now ? u.rate_per_ms : rate[q];
+      sub[q] = cross_now ? s : sub[q];
+      crossed[q] = cross_now ? 1.0 : crossed[q];
+      slope[q] = u.v - vq;
+      v[q] = u.v;
+      ga[q] *= da[q];
+      gn[q] *= dn[q];
+      gg[q] *= dg[q];
+    }
+  }
+}
 }  // namespace
 
 void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* spike_times_ms) {
@@ -152,6 +195,9 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // Every cell takes the fast path's result; the slow cells overwrite it.
   v_mV.swap(v_next_mV_);
   dv_prev_mV_.swap(dv_next_mV_);
+  // Gather the cells that integrate part or all of the step.
+  FineBatch& f = fine_;
+  int count = 0;
   for (int q = 0; q < slow_count; ++q) {
     const int i = slow_[q];
     const bool refractory = refractory_until_ms[i] > t_ms;
@@ -163,7 +209,6 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
     // Integrate [segment_start, t_end] finely from the state at segment_start.
     const double segment_start = refractory ? refractory_until_ms[i] : t_ms;
     const double skip = segment_start - t_ms;
-    double v = refractory ? p.e_leak_mV : v_next_mV_[i];  // start-of-step V (swapped above)
     const bool whole_step = skip <= 0.0;
     double ga = g_ampa_nS[i], gn = g_nmda_nS[i], gg = g_gaba_nS[i];
     if (!whole_step) {
@@ -175,48 +220,57 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
     const SynapseStep sa = whole_step ? ampa_fine_ : synapse_step_fast(hf, p.tau_ampa_ms);
     const SynapseStep sn = whole_step ? nmda_fine_ : synapse_step_fast(hf, p.tau_nmda_ms);
     const SynapseStep sg = whole_step ? gaba_fine_ : synapse_step_fast(hf, p.tau_gaba_ms);
-    const double fa = sa.average, fn = sn.average, fg = sg.average;
-    const double da = sa.decay, dn = sn.decay, dg = sg.decay;
-    double slope = refractory ? 0.0 : dv_next_mV_[i] * (hf / hs);  // the previous step's
-    bool fired = false;
-    for (int s = 0; s < kFineSubsteps; ++s) {
-      const VnUpdate u = vn_update(p, v, ga * fa, gn * fn, gg * fg, block.at(v + 0.5 * slope), hf);
-      if (u.v >= p.v_threshold_mV) {
-        const double t_spike =
-            segment_start + s * hf +
-            threshold_crossing_time_ms(v, u.v, u.v_inf, u.rate_per_ms, hf, p.v_threshold_mV);
-        spiking->push_back(i);
-        spike_times_ms->push_back(t_spike);
-        refractory_until_ms[i] = t_spike + p.t_refractory_ms;
-        fired = true;
-        break;
-      }
-      slope = u.v - v;
-      v = u.v;
-      ga *= da;
-      gn *= dn;
-      gg *= dg;
+    f.cell[count] = i;
+    f.segment_start[count] = segment_start;
+    f.v[count] = refractory ? p.e_leak_mV : v_next_mV_[i];  // start-of-step V (swapped above)
+    f.slope[count] = refractory ? 0.0 : dv_next_mV_[i] * (hf / hs);  // the previous step's
+    f.ga[count] = ga;
+    f.gn[count] = gn;
+    f.gg[count] = gg;
+    f.fa[count] = sa.average;
+    f.fn[count] = sn.average;
+    f.fg[count] = sg.average;
+    f.da[count] = sa.decay;
+    f.dn[count] = sn.decay;
+    f.dg[count] = sg.decay;
+    f.hf[count] = hf;
+    ++count;
+  }
+  vn_fine_substeps(p, block, count, kFineSubsteps, f.v.data(), f.slope.data(), f.ga.data(),
+                   f.gn.data(), f.gg.data(), f.fa.data(), f.fn.data(), f.fg.data(), f.da.data(),
+                   f.dn.data(), f.dg.data(), f.hf.data(), f.crossed.data(), f.sub.data(),
+                   f.v0.data(), f.v1.data(), f.v_inf.data(), f.rate.data());
+  for (int q = 0; q < count; ++q) {
+    const int i = f.cell[q];
+    const double hf = f.hf[q];
+    if (f.crossed[q] == 0.0) {
+      v_mV[i] = f.v[q];
+      dv_prev_mV_[i] = f.slope[q] * (hs / hf);
+      continue;
     }
-    if (fired) {
-      // A spike inside the step: reset; if the refractory period ends before t_end (only for
-      // refractory periods shorter than a step) the remainder is integrated from the reset.
-      v = p.e_leak_mV;
-      slope = 0.0;
-      if (refractory_until_ms[i] < t_end) {
-        const double rest = t_end - refractory_until_ms[i], skip2 = refractory_until_ms[i] - t_ms;
-        v = vn_update(p, p.e_leak_mV,
-                      g_ampa_nS[i] * exp_fast(-skip2 / p.tau_ampa_ms) *
-                          conductance_average_factor(rest, p.tau_ampa_ms),
-                      g_nmda_nS[i] * exp_fast(-skip2 / p.tau_nmda_ms) *
-                          conductance_average_factor(rest, p.tau_nmda_ms),
-                      g_gaba_nS[i] * exp_fast(-skip2 / p.tau_gaba_ms) *
-                          conductance_average_factor(rest, p.tau_gaba_ms),
-                      block.at(p.e_leak_mV), rest)
-                .v;
-      }
+    const double t_spike =
+        f.segment_start[q] + f.sub[q] * hf +
+        threshold_crossing_time_ms(f.v0[q], f.v1[q], f.v_inf[q], f.rate[q], hf, p.v_threshold_mV);
+    spiking->push_back(i);
+    spike_times_ms->push_back(t_spike);
+    refractory_until_ms[i] = t_spike + p.t_refractory_ms;
+    // A spike inside the step: reset; if the refractory period ends before t_end (only for
+    // refractory periods shorter than a step) the remainder is integrated from the reset.
+    double v = p.e_leak_mV;
+    if (refractory_until_ms[i] < t_end) {
+      const double rest = t_end - refractory_until_ms[i], skip2 = refractory_until_ms[i] - t_ms;
+      v = vn_update(p, p.e_leak_mV,
+                    g_ampa_nS[i] * exp_fast(-skip2 / p.tau_ampa_ms) *
+                        conductance_average_factor(rest, p.tau_ampa_ms),
+                    g_nmda_nS[i] * exp_fast(-skip2 / p.tau_nmda_ms) *
+                        conductance_average_factor(rest, p.tau_nmda_ms),
+                    g_gaba_nS[i] * exp_fast(-skip2 / p.tau_gaba_ms) *
+                        conductance_average_factor(rest, p.tau_gaba_ms),
+                    block.at(p.e_leak_mV), rest)
+              .v;
     }
     v_mV[i] = v;
-    dv_prev_mV_[i] = slope * (hs / hf);
+    dv_prev_mV_[i] = 0.0;
   }
   for (int i = 0; i < n; ++i) {
     g_ampa_nS[i] *= ampa_.decay;

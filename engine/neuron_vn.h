@@ -73,6 +73,15 @@ struct VnLayer {
   std::vector<double> dv_prev_mV_, dv_next_mV_;  // last sub-step's voltage change (predictor)
   std::vector<int> slow_;                        // this step's cells on the slow path
   std::vector<int> slow_flag_;                   // per cell: 1 if on the slow path this step
+  // The slow cells that integrate (not held refractory for the whole step), gathered (structure
+  // of arrays) so that their fine sub-steps vectorise across cells; each has its own segment
+  // (the whole step, or from the end of its refractory period).
+  struct FineBatch {
+    std::vector<int> cell;
+    std::vector<double> segment_start, v, slope, ga, gn, gg, fa, fn, fg, da, dn, dg, hf;
+    std::vector<double> crossed, sub, v0, v1, v_inf, rate;  // the first crossing's sub-step
+    void resize(int n);
+  } fine_;
 };
 
 }  // namespace vorbench
