@@ -51,8 +51,10 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
       m_next_(n),
       v_sum_(n),
       dv_last_(n),
-      slow_(n),
-      slow_flag_(n) {
+      kind_(n),
+      inside_(n),
+      leaving_(n),
+      near_(n) {
   params.validate();
   require_positive("dt_ms", dt);
   const GateRates rc = pc_ca_rates(p.e_leak_mV), rm = pc_m_rates(p.e_leak_mV);
@@ -78,9 +80,6 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
   if (!ca_table_.same_grid(m_table_) || !ca_fine_table_.same_grid(m_fine_table_))
     throw std::logic_error("PC gate tables must share one voltage grid");
   near_batch_.resize(n);
-  inside_.reserve(n);
-  leaving_.reserve(n);
-  near_.reserve(n);
 }
 
 void PcReducedLayer::NearBatch::resize(int n) {
@@ -176,25 +175,36 @@ void pc_gates_step(const GateTableView ca, const GateTableView mt, int n, double
   }
 }
 
-// This step's slow cells: inside or leaving a triangular spike (it ends after t_ms), or near
-// threshold (V ends above threshold, or within the margin of it on the way down). Flags
-// vectorised, then a branch-free compaction into one list; the step sorts them by kind.
-int pc_slow_cells(int n, double t_ms, double spike_duration_ms, double v_th, double margin,
-                  const double* __restrict spike_start, const double* __restrict v0,
-                  const double* __restrict v1, const double* __restrict dv_last,
-                  int* __restrict flag, int* __restrict slow) {
+// This step's slow cells, by kind: inside a triangular spike for the whole step, leaving one
+// (it ends inside the step), or near threshold (V ends above threshold, or within the margin of it
+// on the way down). Kinds vectorised, then a branch-free compaction into the three lists.
+struct SlowCounts {
+  int inside, leaving, near;
+};
+SlowCounts pc_slow_cells(int n, double t_ms, double t_end, double spike_duration_ms,
+                         double v_th, double margin, const double* __restrict spike_start,
+                         const double* __restrict v0, const double* __restrict v1,
+                         const double* __restrict dv_last, int* __restrict kind,
+                         int* __restrict inside, int* __restrict leaving, int* __restrict near) {
   for (int i = 0; i < n; ++i) {  // vectorised
+    const double spike_end = spike_start[i] + spike_duration_ms;
     const double v_hi = v0[i] > v1[i] ? v0[i] : v1[i];
-    const bool in_spike = spike_start[i] + spike_duration_ms > t_ms;
+    const bool in_spike = spike_end > t_ms;
+    const bool whole = spike_end >= t_end;
     const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
-    flag[i] = in_spike | may_cross;
+    kind[i] = (whole ? 1 : 0) | (in_spike & !whole ? 2 : 0) | (!in_spike & may_cross ? 4 : 0);
   }
-  int count = 0;
+  SlowCounts c{0, 0, 0};
   for (int i = 0; i < n; ++i) {  // branch-free compaction
-    slow[count] = i;
-    count += flag[i];
+    const int k = kind[i];
+    inside[c.inside] = i;
+    leaving[c.leaving] = i;
+    near[c.near] = i;
+    c.inside += k & 1;
+    c.leaving += (k >> 1) & 1;
+    c.near += (k >> 2) & 1;
   }
-  return count;
+  return c;
 }
 
 }  // namespace
@@ -228,17 +238,13 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
   // Slow paths: cells inside a triangular spike (gates advanced by the exact triangle map),
   // leaving one, or near threshold (re-integrated with kFineSubsteps sub-steps, the crossing
   // solved for exactly inside its sub-step).
-  const int slow_count = pc_slow_cells(
-      n, t_ms, p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv, spike_start_ms.data(),
-      v_mV.data(), v_next_.data(), dv_last_.data(), slow_flag_.data(), slow_.data());
-  inside_.clear();
-  leaving_.clear();
-  near_.clear();
-  for (int q = 0; q < slow_count; ++q) {
-    const int i = slow_[q];
-    const double spike_end = spike_start_ms[i] + p.spike_duration_ms;
-    (spike_end >= t_end ? inside_ : spike_end > t_ms ? leaving_ : near_).push_back(i);
-  }
+  const SlowCounts slow = pc_slow_cells(
+      n, t_ms, t_end, p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv,
+      spike_start_ms.data(), v_mV.data(), v_next_.data(), dv_last_.data(), kind_.data(),
+      inside_.data(), leaving_.data(), near_.data());
+  n_inside_ = slow.inside;
+  n_leaving_ = slow.leaving;
+  n_near_ = slow.near;
   inside_spike(t_end);
   leaving_spike(t_ms, spiking, spike_times_ms);
   near_threshold(t_ms, spiking, spike_times_ms);
@@ -252,7 +258,8 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
 }
 
 void PcReducedLayer::inside_spike(double t_end) {
-  for (int i : inside_) {
+  for (int q = 0; q < n_inside_; ++q) {
+    const int i = inside_[q];
     const double to = t_end - spike_start_ms[i];
     v_next_[i] = triangle_.voltage_mV(to);
     c_next_[i] = ca_map_.from_crossing(c_at_spike[i], to);
@@ -281,7 +288,8 @@ void PcReducedLayer::leaving_spike(double t_ms, std::vector<int>* spiking,
   const PcReducedParams& p = params;
   const GateTableView ca = ca_table_.view(), mt = m_table_.view();
   const double t_end = t_ms + dt_ms;
-  for (int i : leaving_) {
+  for (int q = 0; q < n_leaving_; ++q) {
+    const int i = leaving_[q];
     const double spike_end = spike_start_ms[i] + p.spike_duration_ms;
     double ci = ca_map_.from_crossing(c_at_spike[i], p.spike_duration_ms);
     double mi = m_map_.from_crossing(m_at_spike[i], p.spike_duration_ms);
@@ -376,7 +384,7 @@ namespace {
 
 void PcReducedLayer::near_threshold(double t_ms, std::vector<int>* spiking,
                                     std::vector<double>* spike_times_ms) {
-  const int count = static_cast<int>(near_.size());
+  const int count = n_near_;
   if (count == 0) return;
   const PcReducedParams& p = params;
   const double t_end = t_ms + dt_ms, hf = dt_ms / kFineSubsteps;

@@ -112,8 +112,10 @@ struct PcReducedLayer {
   void start_spike(int i, double t_spike, double ts, double v_before, double c_before,
                    double m_before, double t_end, std::vector<int>* spiking,
                    std::vector<double>* spike_times_ms);
-  std::vector<int> slow_, slow_flag_;         // this step's slow cells (and a flag per cell)
-  std::vector<int> inside_, leaving_, near_;  // the same by kind
+  // This step's slow cells by kind (the first n_inside_, n_leaving_, n_near_ entries), and a
+  // kind code per cell (0 fast, 1 inside a spike, 2 leaving one, 4 near threshold).
+  std::vector<int> kind_, inside_, leaving_, near_;
+  int n_inside_ = 0, n_leaving_ = 0, n_near_ = 0;
   // Near-threshold cells gathered (structure of arrays) so that their fine sub-steps vectorise.
   struct NearBatch {
     std::vector<double> v, c, m, ge, gi;              // running state
