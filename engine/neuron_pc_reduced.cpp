@@ -192,7 +192,7 @@ SlowCounts pc_slow_cells(int n, double t_ms, double t_end, double spike_duration
     const bool in_spike = spike_end > t_ms;
     const bool whole = spike_end >= t_end;
     const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
-    kind[i] = (whole ? 1 : 0) | (in_spike & !whole ? 2 : 0) | (!in_spike & may_cross ? 4 : 0);
+    kind[i] = (whole ? 1 : 0) | ((in_spike & !whole) ? 2 : 0) | ((!in_spike & may_cross) ? 4 : 0);
   }
   SlowCounts c{0, 0, 0};
   for (int i = 0; i < n; ++i) {  // branch-free compaction
