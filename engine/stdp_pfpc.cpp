@@ -63,12 +63,9 @@ void PfPcPlasticity::set_weight(int pf, int pc, double w) {
   w_[static_cast<size_t>(pc) * n_pf_ + pf] = std::clamp(w, params_.w_min_nS, params_.w_max_nS);
 }
 
-void PfPcPlasticity::advance_traces(double t_ms) {
-  const double dt = t_ms - trace_t_ms_;
-  if (dt < 0) throw std::logic_error("PF-PC traces cannot go back in time");
-  if (dt == 0) return;
+void PfPcPlasticity::move_frame(double t_ms) {
   for (int m = 0; m < kModes; ++m) {
-    const std::complex<double> f = std::exp(rate_[m] * dt);
+    const std::complex<double> f = std::exp(rate_[m] * (t_ms - frame_t_ms_));
     double* re = &trace_re_[static_cast<size_t>(m) * n_pf_];
     double* im = &trace_im_[static_cast<size_t>(m) * n_pf_];
     const double fr = f.real(), fi = f.imag();
@@ -78,11 +75,21 @@ void PfPcPlasticity::advance_traces(double t_ms) {
       im[j] = r * fi + i * fr;
     }
   }
-  trace_t_ms_ = t_ms;
+  frame_t_ms_ = t_ms;
 }
 
 void PfPcPlasticity::on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool learn) {
-  advance_traces(t_ms);
+  if (t_ms < trace_t_ms_) throw std::logic_error("PF-PC traces cannot go back in time");
+  trace_t_ms_ = t_ms;
+  if (pfs.empty()) return;
+  if (t_ms - frame_t_ms_ > kFrameMs) move_frame(t_ms);
+  // A spike adds 1 to every mode at t_ms, i.e. exp(-r_m (t_ms - t_frame)) to u_m.
+  double add_re[kModes], add_im[kModes];
+  for (int m = 0; m < kModes; ++m) {
+    const std::complex<double> g = std::exp(-rate_[m] * (t_ms - frame_t_ms_));
+    add_re[m] = g.real();
+    add_im[m] = g.imag();
+  }
   for (int j : pfs) {
     if (learn) {
       for (int i = 0; i < n_pc_; ++i) {
@@ -90,12 +97,15 @@ void PfPcPlasticity::on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool
         w = std::min(params_.w_max_nS, w + params_.beta_nS);
       }
     }
-    for (int m = 0; m < kModes; ++m) trace_re_[static_cast<size_t>(m) * n_pf_ + j] += 1.0;
+    for (int m = 0; m < kModes; ++m) {
+      trace_re_[static_cast<size_t>(m) * n_pf_ + j] += add_re[m];
+      trace_im_[static_cast<size_t>(m) * n_pf_ + j] += add_im[m];
+    }
   }
 }
 
 void PfPcPlasticity::trace_vector(double t_ms, std::vector<double>* out) const {
-  const double dt = t_ms - trace_t_ms_;
+  const double dt = t_ms - frame_t_ms_;
   std::fill(out->begin(), out->end(), 0.0);
   double* o = out->data();
   for (int m = 0; m < kModes; ++m) {
@@ -108,7 +118,7 @@ void PfPcPlasticity::trace_vector(double t_ms, std::vector<double>* out) const {
 }
 
 double PfPcPlasticity::trace(int pf, double t_ms) const {
-  const double dt = t_ms - trace_t_ms_;
+  const double dt = t_ms - frame_t_ms_;
   double sum = 0.0;
   for (int m = 0; m < kModes; ++m) {
     const std::complex<double> q = coeff_[m] * std::exp(rate_[m] * dt);

@@ -8,9 +8,12 @@
 //
 // sin^10 x = (252 - 420 cos 2x + 240 cos 4x - 90 cos 6x + 20 cos 8x - 2 cos 10x) / 1024, so
 // k(x) = F/1024 Re sum_m a_m exp((-1 + 2mi) x): the convolution of a PF's spike train with the
-// kernel is kept exactly by 6 complex (11 real) state variables per PF, decayed by an exact
-// factor and incremented at each PF spike; no spike history is stored. The trace depends only
-// on the PF's own spike train, not on the PC: one trace vector serves all 200 PCs.
+// kernel is kept exactly by 6 complex (11 real) state variables per PF, incremented at each PF
+// spike; no spike history is stored. The trace depends only on the PF's own spike train, not on
+// the PC: one trace vector serves all 200 PCs. The state is kept in a frame that decays with the
+// modes (trace_m(t) = exp(r_m (t - t_frame)) u_m): a spike at t adds exp(-r_m (t - t_frame)) to
+// u_m, so that nothing decays between spikes; the frame moves forward (all u rescaled) only
+// every kFrameMs, before the growing increments could lose range.
 #pragma once
 
 #include <complex>
@@ -45,8 +48,8 @@ class PfPcPlasticity {
   const double* pc_weights(int pc) const { return &w_[static_cast<size_t>(pc) * n_pf_]; }
   void set_weight(int pf, int pc, double w_nS);
 
-  // PF spikes at t_ms (non-decreasing over calls): advances the traces, applies LTP to every PC
-  // when `learn`, then adds the spikes to the traces.
+  // PF spikes at t_ms (non-decreasing over calls): applies LTP to every PC when `learn`, then
+  // adds the spikes to the traces.
   void on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool learn);
   // CF spikes at t_ms on the listed PCs: LTD alpha * trace_j(t_ms) on each of their PF weights.
   void on_cf_spikes(double t_ms, const std::vector<int>& pcs);
@@ -63,7 +66,10 @@ class PfPcPlasticity {
 
  private:
   static constexpr int kModes = 6;
-  void advance_traces(double t_ms);
+  // The frame moves at most every kFrameMs: an increment then grows to at most
+  // exp(kFrameMs / tau) (~360 at the calibrated tau of 85 ms), far from the range of a double.
+  static constexpr double kFrameMs = 500.0;
+  void move_frame(double t_ms);
   void trace_vector(double t_ms, std::vector<double>* out) const;
 
   PfPcRuleParams params_;
@@ -72,9 +78,10 @@ class PfPcPlasticity {
   std::complex<double> coeff_[kModes];  // F a_m / 1024
   std::complex<double> rate_[kModes];   // (-1 + 2mi) / tau, 1/ms
   std::vector<double> w_;               // [pc][pf]
-  // Trace state per mode at trace_t_ms_: real and imaginary parts, [mode][pf].
+  // Trace state u per mode in the frame at frame_t_ms_: real and imaginary parts, [mode][pf].
   std::vector<double> trace_re_, trace_im_;
-  double trace_t_ms_ = 0.0;
+  double frame_t_ms_ = 0.0;
+  double trace_t_ms_ = 0.0;  // time of the last PF update (calls must not go back)
   std::vector<double> scratch_;
 };
 
