@@ -287,6 +287,8 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
        << ",\n  \"trials\": " << sc.trials << ",\n  \"seed\": " << sc.seed
        << ",\n  \"backend\": " << json_string(sc.backend)
        << ",\n  \"realtime\": " << (realtime ? "true" : "false")
+       << ",\n  \"error_full_scale_deg_s\": " << json_number(loop.error_full_scale_deg_s())
+       << ",\n  \"decoder_deg_s_per_spike\": " << json_number(loop.decoder_alpha_deg_s_per_spike())
        << ",\n  \"first\": " << trial_json(result.first)
        << ",\n  \"last\": " << trial_json(result.last)
        << ",\n  \"realtime_factor\": " << json_number(result.realtime_factor)

@@ -1,5 +1,8 @@
 #include "engine/calibration.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "engine/membrane.h"
 #include "engine/param_registry.h"
 
@@ -17,6 +20,14 @@ void Calibration::validate() const {
                 "calibration.error_full_scale_min_deg_s", error_full_scale_min_deg_s,
                 "must be a finite number >= 0");
   require_positive("calibration.decoder_deg_s_per_spike", decoder_deg_s_per_spike);
+  require_param(std::isfinite(decoder_min_spikes_at_peak) && decoder_min_spikes_at_peak >= 0,
+                "calibration.decoder_min_spikes_at_peak", decoder_min_spikes_at_peak,
+                "must be a finite number >= 0 (0: alpha = decoder_deg_s_per_spike always)");
+}
+
+double Calibration::decoder_alpha_deg_s_per_spike(double peak_deg_s) const {
+  if (decoder_min_spikes_at_peak <= 0) return decoder_deg_s_per_spike;
+  return std::min(decoder_deg_s_per_spike, peak_deg_s / decoder_min_spikes_at_peak);
 }
 
 void Calibration::register_params(ParamRegistry& r, const std::string& p) {
@@ -32,7 +43,10 @@ void Calibration::register_params(ParamRegistry& r, const std::string& p) {
   r.add_double(p + "error_full_scale_min_deg_s", &error_full_scale_min_deg_s, 0, 1000,
                "lower bound of that full scale, deg/s");
   r.add_double(p + "decoder_deg_s_per_spike", &decoder_deg_s_per_spike, 1e-6, 1e4,
-               "eq. (2) alpha: deg/s of cerebellar output per VN spike per 2 ms step");
+               "eq. (2) alpha's upper bound: deg/s of cerebellar output per VN spike per 2 ms step");
+  r.add_double(p + "decoder_min_spikes_at_peak", &decoder_min_spikes_at_peak, 0, 1e4,
+               "net VN spikes per step that decode the peak head velocity, at least "
+               "(alpha = min(upper bound, peak / this); 0: off)");
 }
 
 }  // namespace vorbench

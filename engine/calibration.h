@@ -37,7 +37,8 @@
 //     the learning is an iterative controller whose phase error reaches 90 deg near 7 Hz, and
 //     the PF-PC maps grow a 7 cycles-per-trial ripple (measured: 1.4 nS, MAE 0.76 of the first
 //     trial's on h30). 120-130 ms removes it; 125 ms is the middle.
-// - calibration.error_full_scale_min_deg_s = 5 (below).
+// - calibration.error_full_scale_min_deg_s = 3 and calibration.decoder_min_spikes_at_peak = 15
+//   (below), together: the low-amplitude scenarios (30 deg/s).
 //   The README's Calibration and Results sections give the sweeps behind these numbers.
 #pragma once
 
@@ -62,12 +63,26 @@ struct Calibration {
   // Retinal slip that maps to a normalised error of 1 (the IO teaching input), as a fraction of
   // the scenario's peak head velocity (errors beyond it saturate at 1).
   double error_full_scale_fraction = 0.1;
-  // ... but never below this slip, deg/s: the VN's spike-count output carries ~2-3 deg/s of
-  // noise (eq. 2 at 4 deg/s per spike per step, filtered by the plant); a full scale near it,
-  // as 10% of a 30 deg/s scenario would be, lets that noise drive the olive everywhere.
-  double error_full_scale_min_deg_s = 5.0;
-  // Eq. (2)'s kernel amplitude alpha: deg/s of cerebellar output per VN spike per 2 ms step.
+  // ... but never below this slip, deg/s: the output's own spike-count noise must not drive the
+  // olive. At 3 deg/s (10% of a 30 deg/s scenario) that holds with the decoder below (~1 deg/s
+  // of noise and ripple at 2 deg/s per spike); at 4 deg/s per spike (2-3 deg/s of noise) it did
+  // not, and the 30 deg/s scenarios needed 5 deg/s, which left them a residual slip of ~15%.
+  double error_full_scale_min_deg_s = 3.0;
+  // Eq. (2)'s kernel amplitude alpha: deg/s of cerebellar output per VN spike per 2 ms step,
+  //   alpha = min(decoder_deg_s_per_spike, peak head velocity / decoder_min_spikes_at_peak).
+  // The paper calls alpha the amplitude that "normalizes the contribution of each VN cell spike";
+  // like the error's full scale above, it follows the scenario's amplitude: the scenario's peak
+  // is decoded from at least 15 net VN spikes per step (agonist minus antagonist), so that
+  // the output's spike-count noise and the trial-locked ripple of the learned PF-PC maps
+  // (amplitude-independent in spikes, ~2.6 deg/s rms at 4 deg/s per spike) stay below a tenth
+  // of a 30 deg/s slip; and at most 4 deg/s per spike, so that 150 deg/s needs ~190 Hz of VN
+  // group rate difference, not more. 0 turns the amplitude rule off (alpha = 4 everywhere).
+  // Measured on h30 over seeds 1-8: 8 of 8 pass (mean last-trial MAE ratio 0.061) against 0 of
+  // 8 (0.205) with alpha 4 and a 5 deg/s floor; 60-150 deg/s scenarios keep alpha 4.
   double decoder_deg_s_per_spike = 4.0;
+  double decoder_min_spikes_at_peak = 15.0;
+  // Alpha for a scenario whose head velocity peaks at peak_deg_s.
+  double decoder_alpha_deg_s_per_spike(double peak_deg_s) const;
 
   void validate() const;
   void register_params(ParamRegistry& registry, const std::string& prefix);

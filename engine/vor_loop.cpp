@@ -133,6 +133,7 @@ VorLoop::VorLoop(const ExperimentConfig& config, const HeadMotion& motion, HeadB
   const Calibration& cal = config.network.calibration;
   error_full_scale_deg_s_ = std::max(cal.error_full_scale_fraction * motion.peak_velocity_deg_s,
                                      cal.error_full_scale_min_deg_s);
+  decoder_alpha_ = cal.decoder_alpha_deg_s_per_spike(motion.peak_velocity_deg_s);
   backend_.start(motion_);
 }
 
@@ -179,8 +180,7 @@ void VorLoop::network_step(long long k) {
   }
   // Eq. (1)-(2): alpha (sum of agonist VN spikes - sum of antagonist VN spikes) per step, then
   // the VOR plant; the agonist group drives the eyes against positive head velocity.
-  const double alpha = network_.params().calibration.decoder_deg_s_per_spike;
-  const double output = plant_.step(alpha * (c.vn[0] - c.vn[1]));
+  const double output = plant_.step(decoder_alpha_ * (c.vn[0] - c.vn[1]));
   commands_.push_back({k, -output, -output, eps_ag, eps_ant});
 }
 

@@ -103,6 +103,10 @@ class VorLoop {
   bool realtime() const { return realtime_; }
   int trials_done() const { return trials_done_; }
   double steps_per_trial() const { return steps_per_trial_; }
+  // This scenario's normalisations (engine/calibration.h): the slip that gives a normalised
+  // error of 1, and eq. (2)'s alpha.
+  double error_full_scale_deg_s() const { return error_full_scale_deg_s_; }
+  double decoder_alpha_deg_s_per_spike() const { return decoder_alpha_; }
 
   // Stops the eyes (also on errors).
   void stop() { backend_.stop(); }
@@ -143,6 +147,7 @@ class VorLoop {
   SupervisorLog supervisor_log_;
   double wall_start_s_ = -1;  // realtime: wall clock at RT = 0
   double error_full_scale_deg_s_;
+  double decoder_alpha_;  // eq. (2) alpha for this scenario's amplitude (engine/calibration.h)
 };
 
 }  // namespace vorbench

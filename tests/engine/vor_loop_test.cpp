@@ -64,6 +64,46 @@ TEST(VorLoop, WithoutPlasticityNothingIsLearned) {
   for (double w : loop.network().pfpc().weights()) ASSERT_DOUBLE_EQ(w, 4.0);
 }
 
+TEST(Calibration, DecoderAlphaFollowsTheAmplitudeUpToItsBound) {
+  Calibration c;  // min(4 deg/s per spike, peak / 15 spikes)
+  EXPECT_DOUBLE_EQ(c.decoder_alpha_deg_s_per_spike(30.0), 2.0);
+  EXPECT_DOUBLE_EQ(c.decoder_alpha_deg_s_per_spike(45.0), 3.0);
+  EXPECT_DOUBLE_EQ(c.decoder_alpha_deg_s_per_spike(60.0), 4.0);
+  EXPECT_DOUBLE_EQ(c.decoder_alpha_deg_s_per_spike(150.0), 4.0);
+  c.decoder_min_spikes_at_peak = 0.0;  // the amplitude rule off
+  EXPECT_DOUBLE_EQ(c.decoder_alpha_deg_s_per_spike(30.0), 4.0);
+  c.decoder_min_spikes_at_peak = -1.0;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+}
+
+// Eq. (2) through the loop: with the olive's teaching input off and no plasticity the network
+// runs open loop, so its VN spikes do not depend on alpha, and the cerebellar output of a 30 deg/s
+// trial at alpha 4 (amplitude rule off) is exactly twice the output at the rule's alpha 2.
+TEST(VorLoop, CerebellarOutputScalesWithTheScenariosDecoderAlpha) {
+  auto output_of = [](double min_spikes_at_peak) {
+    ExperimentConfig config;
+    config.network.pfpc_plasticity = false;
+    config.network.mfvn_plasticity = false;
+    config.network.mfvn_w_initial_nS = 0.3;  // MF drive, so that the VN fire
+    config.network.calibration.teaching_w_nS = 0.0;
+    config.network.calibration.decoder_min_spikes_at_peak = min_spikes_at_peak;
+    KinematicBackend head;
+    VorLoop loop(config, {Plane::kHorizontal, 30.0, 1.0}, head, 1, false, 1);
+    EXPECT_DOUBLE_EQ(loop.decoder_alpha_deg_s_per_spike(), min_spikes_at_peak > 0 ? 2.0 : 4.0);
+    TrialTrace trace;
+    loop.run_trial(&trace);
+    return trace.output_deg_s;
+  };
+  const std::vector<double> rule = output_of(15.0), fixed = output_of(0.0);
+  ASSERT_EQ(rule.size(), fixed.size());
+  double largest = 0.0;
+  for (std::size_t k = 0; k < rule.size(); ++k) {
+    EXPECT_NEAR(fixed[k], 2.0 * rule[k], 1e-9 * (1.0 + std::fabs(fixed[k])));
+    largest = std::max(largest, std::fabs(rule[k]));
+  }
+  EXPECT_GT(largest, 1.0);  // the VN did drive the output
+}
+
 TEST(RtSupervisor, LevelsFollowTheThresholdsOfTableThree) {
   SupervisorParams p;
   EXPECT_EQ(contingency_level(p, 90), 0);
