@@ -190,7 +190,8 @@ void Network::step() {
     const int n_vn = vn_.size();
     for (int j : mf_now_) {
       const double* w = mfvn_.mf_weights(j);
-      for (int i = 0; i < n_vn; ++i) vn_.g_ampa_nS[i] += w[i];
+      const int stride = mfvn_.n_mf();
+      for (int i = 0; i < n_vn; ++i) vn_.g_ampa_nS[i] += w[static_cast<size_t>(i) * stride];
     }
     // Teaching input -> IO.
     for (int i : teach_now_) io_.g_ampa_nS[i] += params_.calibration.teaching_w_nS;
@@ -264,7 +265,7 @@ void Network::write_weight_snapshots(const std::string& pfpc_path,
     for (int i = 0; i < n_pc; ++i)
       pfpc[static_cast<size_t>(j) * n_pc + i] = static_cast<float>(pfpc_.weight(j, i));
   write_npy_atomically(pfpc_path, pfpc.data(), n_pf, n_pc);
-  const auto& w = mfvn_.weights();
+  const std::vector<double> w = mfvn_.weights();
   std::vector<float> mfvn(w.begin(), w.end());
   write_npy_atomically(mfvn_path, mfvn.data(), mfvn_.n_mf(), mfvn_.n_vn());
 }

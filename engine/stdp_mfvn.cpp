@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 
 #include "engine/membrane.h"
 #include "engine/param_registry.h"
@@ -63,16 +62,26 @@ MfVnPlasticity::MfVnPlasticity(const MfVnRuleParams& params, int n_mf, int n_vn,
 }
 
 void MfVnPlasticity::set_weight(int mf, int vn, double w) {
-  w_[static_cast<size_t>(mf) * n_vn_ + vn] = std::clamp(w, params_.w_min_nS, params_.w_max_nS);
+  w_[static_cast<size_t>(vn) * n_mf_ + mf] = std::clamp(w, params_.w_min_nS, params_.w_max_nS);
+}
+
+std::vector<double> MfVnPlasticity::weights() const {
+  std::vector<double> rows(w_.size());
+  for (int j = 0; j < n_mf_; ++j)
+    for (int i = 0; i < n_vn_; ++i) rows[static_cast<size_t>(j) * n_vn_ + i] = weight(j, i);
+  return rows;
 }
 
 void MfVnPlasticity::on_mf_spikes(const std::vector<int>& mfs, bool learn) {
   for (int j : mfs) {
     if (learn) {
-      double* w = &w_[static_cast<size_t>(j) * n_vn_];
+      double* w = &w_[static_cast<size_t>(j)];
       const double a = params_.alpha_nS, b = params_.beta_nS;
       const double lo = params_.w_min_nS, hi = params_.w_max_nS;
-      for (int i = 0; i < n_vn_; ++i) w[i] = std::clamp(w[i] + b + a * pc_trace_.value(i), lo, hi);
+      for (int i = 0; i < n_vn_; ++i) {
+        double& wi = w[static_cast<size_t>(i) * n_mf_];
+        wi = std::clamp(wi + b + a * pc_trace_.value(i), lo, hi);
+      }
     }
     mf_trace_.add_spike(j);
   }
@@ -82,10 +91,8 @@ void MfVnPlasticity::on_pc_spikes(const std::vector<int>& pcs, bool learn) {
   for (int i : pcs) {
     if (learn) {
       const double a = params_.alpha_nS, lo = params_.w_min_nS;
-      for (int j = 0; j < n_mf_; ++j) {
-        double& w = w_[static_cast<size_t>(j) * n_vn_ + i];
-        w = std::max(lo, w + a * mf_trace_.value(j));
-      }
+      double* w = &w_[static_cast<size_t>(i) * n_mf_];
+      for (int j = 0; j < n_mf_; ++j) w[j] = std::max(lo, w[j] + a * mf_trace_.value(j));
     }
     pc_trace_.add_spike(i);
   }
@@ -97,7 +104,10 @@ void MfVnPlasticity::advance(double dt_ms) {
 }
 
 double MfVnPlasticity::mean_weight() const {
-  return std::accumulate(w_.begin(), w_.end(), 0.0) / static_cast<double>(w_.size());
+  double sum = 0.0;  // in [mf][vn] order, as before the storage was transposed: same bytes
+  for (int j = 0; j < n_mf_; ++j)
+    for (int i = 0; i < n_vn_; ++i) sum += weight(j, i);
+  return sum / static_cast<double>(w_.size());
 }
 
 }  // namespace vorbench

@@ -54,8 +54,9 @@ class MfVnPlasticity {
  public:
   MfVnPlasticity(const MfVnRuleParams& params, int n_mf, int n_vn, double w_initial_nS);
 
-  double weight(int mf, int vn) const { return w_[static_cast<size_t>(mf) * n_vn_ + vn]; }
-  const double* mf_weights(int mf) const { return &w_[static_cast<size_t>(mf) * n_vn_]; }
+  double weight(int mf, int vn) const { return w_[static_cast<size_t>(vn) * n_mf_ + mf]; }
+  // Fibre mf's weights onto every VN, in VN order (stride: n_mf()).
+  const double* mf_weights(int mf) const { return &w_[static_cast<size_t>(mf)]; }
   void set_weight(int mf, int vn, double w_nS);
 
   // Spikes of one instant must be given MF first, then PC; time advances with advance().
@@ -65,13 +66,15 @@ class MfVnPlasticity {
 
   int n_mf() const { return n_mf_; }
   int n_vn() const { return n_vn_; }
-  const std::vector<double>& weights() const { return w_; }  // row per MF
+  std::vector<double> weights() const;  // row per MF: [mf][vn]
   double mean_weight() const;
 
  private:
   MfVnRuleParams params_;
   int n_mf_, n_vn_;
-  std::vector<double> w_;  // [mf][vn]
+  // [vn][mf]: a PC spike depresses one VN's row (contiguous, vectorised); PC spikes outnumber
+  // MF spikes ~5 to 1 (18 kHz against 3.3 kHz in the bench).
+  std::vector<double> w_;
   MfVnTraces mf_trace_, pc_trace_;
 };
 
