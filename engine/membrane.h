@@ -66,6 +66,13 @@ struct TriangleSpike {
 double threshold_crossing_time_ms(double v0, double v1, double v_inf, double rate_per_ms,
                                   double h_ms, double v_th);
 
+// A gathered batch of slow cells rounded up to whole vectors (8 doubles of AVX-512): the batch
+// loops then run no scalar remainder iterations (arrays of such batches are sized with this).
+constexpr int kBatchLanes = 8;
+constexpr int padded_batch_size(int count) {
+  return (count + kBatchLanes - 1) / kBatchLanes * kBatchLanes;
+}
+
 // Throws std::invalid_argument "<name> = <value> ...: <requirement>" unless ok.
 void require_param(bool ok, const std::string& name, double value, const char* requirement);
 inline void require_positive(const std::string& name, double value) {

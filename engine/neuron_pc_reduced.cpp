@@ -84,7 +84,7 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
 
 void PcReducedLayer::NearBatch::resize(int n) {
   for (auto* x : {&v, &c, &m, &ge, &gi, &crossed, &sub, &v0, &v1, &v_inf, &rate, &c0, &m0})
-    x->resize(n);
+    x->resize(padded_batch_size(n));
 }
 
 TriangleGateMap::TriangleGateMap(const TriangleSpike& tri, GateRates (*rates)(double v_mV))
@@ -398,7 +398,17 @@ void PcReducedLayer::near_threshold(double t_ms, std::vector<int>* spiking,
     b.ge[q] = g_ampa_nS[i] * fe;
     b.gi[q] = g_gaba_nS[i] * fi;
   }
-  pc_near_substeps(p, ca_fine_table_.view(), m_fine_table_.view(), count, hf, ampa_fine_.decay,
+  // Padding lanes repeat the first cell (results unread), so that the batch is whole vectors and
+  // the compiler's scalar remainder loop, slow for the handful of cells here, never runs.
+  const int padded = padded_batch_size(count);
+  for (int q = count; q < padded; ++q) {
+    b.v[q] = b.v[0];
+    b.c[q] = b.c[0];
+    b.m[q] = b.m[0];
+    b.ge[q] = b.ge[0];
+    b.gi[q] = b.gi[0];
+  }
+  pc_near_substeps(p, ca_fine_table_.view(), m_fine_table_.view(), padded, hf, ampa_fine_.decay,
                    gaba_fine_.decay, b.v.data(), b.c.data(), b.m.data(), b.ge.data(), b.gi.data(),
                    b.crossed.data(), b.sub.data(), b.v0.data(), b.v1.data(), b.v_inf.data(),
                    b.rate.data(), b.c0.data(), b.m0.data(), kFineSubsteps);

@@ -64,7 +64,7 @@ void VnLayer::FineBatch::resize(int n) {
   cell.resize(n);
   for (auto* x : {&segment_start, &v, &slope, &ga, &gn, &gg, &fa, &fn, &fg, &da, &dn, &dg, &hf,
                   &crossed, &sub, &v0, &v1, &v_inf, &rate})
-    x->resize(n);
+    x->resize(padded_batch_size(n));
 }
 
 void VnLayer::set_substeps(int count) {
@@ -236,7 +236,14 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
     f.hf[count] = hf;
     ++count;
   }
-  vn_fine_substeps(p, block, count, kFineSubsteps, f.v.data(), f.slope.data(), f.ga.data(),
+  // Padding lanes repeat the first cell (results unread): whole vectors, no scalar remainder.
+  const int padded = padded_batch_size(count);
+  for (int q = count; q < padded; ++q) {
+    for (auto* x : {&f.v, &f.slope, &f.ga, &f.gn, &f.gg, &f.fa, &f.fn, &f.fg, &f.da, &f.dn, &f.dg,
+                    &f.hf})
+      (*x)[q] = (*x)[0];
+  }
+  vn_fine_substeps(p, block, padded, kFineSubsteps, f.v.data(), f.slope.data(), f.ga.data(),
                    f.gn.data(), f.gg.data(), f.fa.data(), f.fn.data(), f.fg.data(), f.da.data(),
                    f.dn.data(), f.dg.data(), f.hf.data(), f.crossed.data(), f.sub.data(),
                    f.v0.data(), f.v1.data(), f.v_inf.data(), f.rate.data());
