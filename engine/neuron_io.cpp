@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "engine/compact.h"
 #include "engine/fast_math.h"
 #include "engine/param_registry.h"
 
@@ -128,7 +129,7 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
     stencil_g_nS_.resize(n);
   }
   in_spike_.reserve(n);
-  slow_.resize(n);
+  slow_.resize(n + kCompactSlack);
   slow_flag_.resize(n);
 }
 
@@ -220,12 +221,7 @@ int io_slow_cells(int n, double t_ms, double spike_duration_ms, double v_th, dou
     const bool may_cross = v_end[i] >= v_th || (v_hi >= v_th - margin && v_end[i] < v_last[i]);
     flag[i] = in_spike | may_cross;
   }
-  int count = 0;
-  for (int i = 0; i < n; ++i) {
-    slow[count] = i;
-    count += flag[i];
-  }
-  return count;
+  return compact_flagged(n, flag, 1, slow);
 }
 }  // namespace
 

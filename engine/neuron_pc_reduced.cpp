@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "engine/compact.h"
 #include "engine/fast_math.h"
 #include "engine/param_registry.h"
 
@@ -52,9 +53,9 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
       v_sum_(n),
       dv_last_(n),
       kind_(n),
-      inside_(n),
-      leaving_(n),
-      near_(n) {
+      inside_(n + kCompactSlack),
+      leaving_(n + kCompactSlack),
+      near_(n + kCompactSlack) {
   params.validate();
   require_positive("dt_ms", dt);
   const GateRates rc = pc_ca_rates(p.e_leak_mV), rm = pc_m_rates(p.e_leak_mV);
@@ -194,17 +195,8 @@ SlowCounts pc_slow_cells(int n, double t_ms, double t_end, double spike_duration
     const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
     kind[i] = (whole ? 1 : 0) | ((in_spike & !whole) ? 2 : 0) | ((!in_spike & may_cross) ? 4 : 0);
   }
-  SlowCounts c{0, 0, 0};
-  for (int i = 0; i < n; ++i) {  // branch-free compaction
-    const int k = kind[i];
-    inside[c.inside] = i;
-    leaving[c.leaving] = i;
-    near[c.near] = i;
-    c.inside += k & 1;
-    c.leaving += (k >> 1) & 1;
-    c.near += (k >> 2) & 1;
-  }
-  return c;
+  return {compact_flagged(n, kind, 1, inside), compact_flagged(n, kind, 2, leaving),
+          compact_flagged(n, kind, 4, near)};
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/compact.h"
 #include "engine/fast_math.h"
 #include "engine/param_registry.h"
 
@@ -48,7 +49,7 @@ VnLayer::VnLayer(const VnParams& p, int n, double dt)
       v_next_mV_(n),
       dv_prev_mV_(n, 0.0),
       dv_next_mV_(n),
-      slow_(n),
+      slow_(n + kCompactSlack),
       slow_flag_(n) {
   fine_.resize(n);
   params.validate();
@@ -105,12 +106,7 @@ int vn_slow_cells(int n, double t_ms, double v_th, double margin,
     const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
     flag[i] = refractory | may_cross;
   }
-  int count = 0;
-  for (int i = 0; i < n; ++i) {
-    slow[count] = i;
-    count += flag[i];
-  }
-  return count;
+  return compact_flagged(n, flag, 1, slow);
 }
 
 // One fast-path sub-step of every cell (the loop that must vectorise: raw restrict pointers and
