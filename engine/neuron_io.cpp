@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <stdexcept>
 
 #include "engine/compact.h"
@@ -128,7 +129,7 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
     }
     stencil_g_nS_.resize(n);
   }
-  in_spike_.reserve(n);
+  in_spike_.resize(n + kCompactSlack);
   slow_.resize(n + kCompactSlack);
   slow_flag_.resize(n);
 }
@@ -208,6 +209,14 @@ void add_junction_distance(int n, int o, const double* __restrict w_nS, const do
   }
 }
 
+// Cells inside or leaving a triangular spike in this step (flag as scratch): vectorised flags,
+// then the compaction (no branch per cell).
+int spiking_cells(int n, double t_ms, double spike_duration_ms, const double* __restrict spike_start,
+                  int* __restrict flag, int* __restrict cells) {
+  for (int i = 0; i < n; ++i) flag[i] = spike_start[i] + spike_duration_ms > t_ms;
+  return compact_flagged(n, flag, 1, cells);
+}
+
 // Cells for the slow path: inside or leaving a triangular spike (it ends after t_ms), or whose
 // voltage may cross threshold in this step (it ends above threshold, or ends within the margin
 // of it on the way down). Branch-free compaction.
@@ -277,19 +286,19 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // With several sub-steps: a predictor with the junctions at the start-of-step voltages, then
   // a corrector sub-step by sub-step at the mean voltages of the parabola through the
   // predicted points.
-  in_spike_.clear();
-  for (int i = 0; i < n; ++i)
-    if (spike_start_ms[i] + p.spike_duration_ms > t_ms) in_spike_.push_back(i);
+  const std::span<const int> in_spike(
+      in_spike_.data(), spiking_cells(n, t_ms, p.spike_duration_ms, spike_start_ms.data(),
+                                      slow_flag_.data(), in_spike_.data()));
   std::copy(v_mV.begin(), v_mV.end(), v_corr_.begin());
   if (k == 1) {
     for (int i = 0; i < n; ++i) v_avg_[i] = pts[i] + 0.5 * dv_last_[i];
-    for (int i : in_spike_) v_avg_[i] = substep_average_mV(i, 0, t_ms);
+    for (int i : in_spike) v_avg_[i] = substep_average_mV(i, 0, t_ms);
     accumulate_coupling(v_avg_.data());
     free_substep_all(0, v_corr_.data(), v_corr_.data() + n);
   } else {
     accumulate_coupling(pts);
     for (int s = 0; s < k; ++s) free_substep_all(s, pts + s * n, pts + (s + 1) * n);
-    for (int i : in_spike_) {
+    for (int i : in_spike) {
       for (int s = 1; s <= k; ++s) {
         const double since = t_ms + s * hs - spike_start_ms[i];
         pts[s * n + i] = since <= p.spike_duration_ms ? triangle_.voltage_mV(since) : p.e_leak_mV;
@@ -297,7 +306,7 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
     }
     for (int s = 0; s < k; ++s) {
       parabola_averages(n, k, s, pts, v_avg_.data());
-      for (int i : in_spike_) v_avg_[i] = substep_average_mV(i, s, t_ms);
+      for (int i : in_spike) v_avg_[i] = substep_average_mV(i, s, t_ms);
       accumulate_coupling(v_avg_.data());
       free_substep_all(s, v_corr_.data() + s * n, v_corr_.data() + (s + 1) * n);
     }
@@ -352,7 +361,7 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // The next step's predictor: this step's change, none across a spike (the triangle's
   // voltage is known exactly there).
   for (int i = 0; i < n; ++i) dv_last_[i] = v_mV[i] - pts[i];
-  for (int i : in_spike_) dv_last_[i] = 0.0;
+  for (int i : in_spike) dv_last_[i] = 0.0;
   for (const auto& sp : step_spikes_) dv_last_[sp.first] = 0.0;
   for (int i = 0; i < n; ++i) {
     g_ampa_nS[i] *= ampa_.decay;

@@ -93,7 +93,8 @@ struct IoLayer {
   std::vector<int> redo_;
   std::vector<int> slow_;       // this step's cells on the slow path
   std::vector<int> slow_flag_;  // per cell: 1 if on the slow path this step
-  std::vector<int> in_spike_;   // cells inside (or leaving) a triangular spike in this step
+  std::vector<int> in_spike_;   // cells inside (or leaving) a triangular spike in this step (a
+                                // prefix; room for the compaction's whole-vector stores)
   // The junctions as arrays (their conductances are computed once per evaluation, in a
   // vectorised loop), plus a last entry of conductance 0 for padding.
   std::vector<int> junction_a_, junction_b_;
