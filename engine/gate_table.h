@@ -10,7 +10,12 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 #include "engine/fast_math.h"
 #include "engine/pc_gates.h"
@@ -95,6 +100,103 @@ class GateTable {
   double v_min_mV_ = 0, per_mV_ = 1, last_ = 0;
   std::vector<double> x0_, rate_, decay_;
 };
+
+// Two gates tabulated on one grid (GateTable::same_grid), one 64-byte record per interval k:
+// each gate's x0 and decay at k and their steps to k + 1. A vector of cells then loads one
+// cache line per cell (transposed in registers) where two GateTables take eight scattered
+// doubles, which the compiler gathers one lane at a time (the PC's gate relaxation was ~10% of
+// the network's time that way). Same arithmetic as GateTableView::relax_fixed_step (the steps
+// are the differences it forms), so the same results.
+struct alignas(64) GatePairRecord {
+  double x0_a, dx0_a, decay_a, ddecay_a, x0_b, dx0_b, decay_b, ddecay_b;
+};
+
+struct GatePairView {
+  const GatePairRecord* __restrict rec;
+  double v_min_mV, per_mV, last;
+};
+
+class GatePairTable {
+ public:
+  GatePairTable() = default;
+  GatePairTable(const GateTable& a, const GateTable& b) {
+    const GateTableView va = a.view(), vb = b.view();
+    v_min_mV_ = va.v_min_mV;
+    per_mV_ = va.per_mV;
+    last_ = va.last;
+    rec_.resize(static_cast<std::size_t>(last_) + 1);  // intervals k = 0 .. last
+    for (std::size_t k = 0; k < rec_.size(); ++k) {
+      rec_[k] = {va.x0[k], va.x0[k + 1] - va.x0[k], va.decay[k], va.decay[k + 1] - va.decay[k],
+                 vb.x0[k], vb.x0[k + 1] - vb.x0[k], vb.decay[k], vb.decay[k + 1] - vb.decay[k]};
+    }
+  }
+  GatePairView view() const { return {rec_.data(), v_min_mV_, per_mV_, last_}; }
+
+ private:
+  double v_min_mV_ = 0, per_mV_ = 1, last_ = 0;
+  std::vector<GatePairRecord> rec_;
+};
+
+// Both gates of cells [0, n) relaxed over the tables' step at the voltages scale * x[i]:
+// a_out[i] = x0_a + (a_in[i] - x0_a) decay_a, the same for b. In place is allowed.
+inline void relax_gate_pair(const GatePairView g, int n, double scale, const double* x,
+                            const double* a_in, const double* b_in, double* a_out, double* b_out) {
+  int i = 0;
+#if defined(__AVX512F__)
+  const __m512d vscale = _mm512_set1_pd(scale), vmin = _mm512_set1_pd(g.v_min_mV),
+                per = _mm512_set1_pd(g.per_mV), last = _mm512_set1_pd(g.last),
+                zero = _mm512_setzero_pd();
+  // 8x8 transpose of the cells' records (rows) into one vector per field.
+  const __m512i lo = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13),
+                hi = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+  for (; i + 8 <= n; i += 8) {
+    const __m512d pos = _mm512_min_pd(
+        _mm512_max_pd(_mm512_mul_pd(_mm512_fmsub_pd(_mm512_loadu_pd(x + i), vscale, vmin), per),
+                      zero),
+        last);
+    const __m256i k = _mm512_cvttpd_epi32(pos);
+    const __m512d u =
+        _mm512_sub_pd(pos, _mm512_roundscale_pd(pos, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC));
+    alignas(32) int kk[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(kk), k);
+    __m512d r[8];
+    for (int j = 0; j < 8; ++j) r[j] = _mm512_load_pd(&g.rec[kk[j]].x0_a);
+    const __m512d t0 = _mm512_unpacklo_pd(r[0], r[1]), t1 = _mm512_unpackhi_pd(r[0], r[1]),
+                  t2 = _mm512_unpacklo_pd(r[2], r[3]), t3 = _mm512_unpackhi_pd(r[2], r[3]),
+                  t4 = _mm512_unpacklo_pd(r[4], r[5]), t5 = _mm512_unpackhi_pd(r[4], r[5]),
+                  t6 = _mm512_unpacklo_pd(r[6], r[7]), t7 = _mm512_unpackhi_pd(r[6], r[7]);
+    // Rows 0-3 and 4-7 of fields (0, 4), (2, 6), (1, 5), (3, 7).
+    const __m512d u0 = _mm512_permutex2var_pd(t0, lo, t2), u1 = _mm512_permutex2var_pd(t0, hi, t2),
+                  u2 = _mm512_permutex2var_pd(t1, lo, t3), u3 = _mm512_permutex2var_pd(t1, hi, t3),
+                  w0 = _mm512_permutex2var_pd(t4, lo, t6), w1 = _mm512_permutex2var_pd(t4, hi, t6),
+                  w2 = _mm512_permutex2var_pd(t5, lo, t7), w3 = _mm512_permutex2var_pd(t5, hi, t7);
+    const __m512d x0_a = _mm512_shuffle_f64x2(u0, w0, 0x44),
+                  x0_b = _mm512_shuffle_f64x2(u0, w0, 0xee),
+                  d_a = _mm512_shuffle_f64x2(u1, w1, 0x44),
+                  d_b = _mm512_shuffle_f64x2(u1, w1, 0xee),
+                  dx0_a = _mm512_shuffle_f64x2(u2, w2, 0x44),
+                  dx0_b = _mm512_shuffle_f64x2(u2, w2, 0xee),
+                  dd_a = _mm512_shuffle_f64x2(u3, w3, 0x44),
+                  dd_b = _mm512_shuffle_f64x2(u3, w3, 0xee);
+    const __m512d inf_a = _mm512_fmadd_pd(u, dx0_a, x0_a), dec_a = _mm512_fmadd_pd(u, dd_a, d_a),
+                  inf_b = _mm512_fmadd_pd(u, dx0_b, x0_b), dec_b = _mm512_fmadd_pd(u, dd_b, d_b);
+    const __m512d a = _mm512_loadu_pd(a_in + i), b = _mm512_loadu_pd(b_in + i);
+    _mm512_storeu_pd(a_out + i, _mm512_fmadd_pd(_mm512_sub_pd(a, inf_a), dec_a, inf_a));
+    _mm512_storeu_pd(b_out + i, _mm512_fmadd_pd(_mm512_sub_pd(b, inf_b), dec_b, inf_b));
+  }
+#endif
+  for (; i < n; ++i) {
+    const double pos =
+        std::min(std::max(std::fma(x[i], scale, -g.v_min_mV) * g.per_mV, 0.0), g.last);
+    const int k = static_cast<int>(pos);
+    const double u = pos - k;
+    const GatePairRecord& r = g.rec[k];
+    const double inf_a = std::fma(u, r.dx0_a, r.x0_a), dec_a = std::fma(u, r.ddecay_a, r.decay_a);
+    const double inf_b = std::fma(u, r.dx0_b, r.x0_b), dec_b = std::fma(u, r.ddecay_b, r.decay_b);
+    a_out[i] = std::fma(a_in[i] - inf_a, dec_a, inf_a);
+    b_out[i] = std::fma(b_in[i] - inf_b, dec_b, inf_b);
+  }
+}
 
 // Any smooth function of the membrane voltage tabulated the same way (linear interpolation on
 // a uniform grid, clamped to the table's ends), for example the NMDA block of eq. (9).

@@ -211,8 +211,9 @@ void add_junction_distance(int n, int o, const double* __restrict w_nS, const do
 
 // Cells inside or leaving a triangular spike in this step (flag as scratch): vectorised flags,
 // then the compaction (no branch per cell).
-int spiking_cells(int n, double t_ms, double spike_duration_ms, const double* __restrict spike_start,
-                  int* __restrict flag, int* __restrict cells) {
+int spiking_cells(int n, double t_ms, double spike_duration_ms,
+                  const double* __restrict spike_start, int* __restrict flag,
+                  int* __restrict cells) {
   for (int i = 0; i < n; ++i) flag[i] = spike_start[i] + spike_duration_ms > t_ms;
   return compact_flagged(n, flag, 1, cells);
 }

@@ -80,11 +80,13 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
   m_fine_table_ = GateTable(pc_m_rates, dt / kFineSubsteps);
   if (!ca_table_.same_grid(m_table_) || !ca_fine_table_.same_grid(m_fine_table_))
     throw std::logic_error("PC gate tables must share one voltage grid");
+  gates_step_ = GatePairTable(ca_table_, m_table_);
+  gates_fine_ = GatePairTable(ca_fine_table_, m_fine_table_);
   near_batch_.resize(n);
 }
 
 void PcReducedLayer::NearBatch::resize(int n) {
-  for (auto* x : {&v, &c, &m, &ge, &gi, &crossed, &sub, &v0, &v1, &v_inf, &rate, &c0, &m0})
+  for (auto* x : {&v, &c, &m, &ge, &gi, &crossed, &sub, &v0, &v1, &v_inf, &rate, &c0, &m0, &v_sum})
     x->resize(padded_batch_size(n));
 }
 
@@ -163,27 +165,14 @@ void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, doubl
   }
 }
 
-// Both gates of every cell relaxed over the whole step at the step's mean voltage (the tables'
-// decay is for one step; they share one grid, so the voltage is located once).
-void pc_gates_step(const GateTableView ca, const GateTableView mt, int n, double inv_k,
-                   const double* __restrict c_in, const double* __restrict m_in,
-                   const double* __restrict v_sum, double* __restrict c_out,
-                   double* __restrict m_out) {
-  for (int i = 0; i < n; ++i) {
-    const GridPoint g = ca.locate(v_sum[i] * inv_k);
-    c_out[i] = ca.relax_fixed_step(c_in[i], g);
-    m_out[i] = mt.relax_fixed_step(m_in[i], g);
-  }
-}
-
 // This step's slow cells, by kind: inside a triangular spike for the whole step, leaving one
 // (it ends inside the step), or near threshold (V ends above threshold, or within the margin of it
 // on the way down). Kinds vectorised, then a branch-free compaction into the three lists.
 struct SlowCounts {
   int inside, leaving, near;
 };
-SlowCounts pc_slow_cells(int n, double t_ms, double t_end, double spike_duration_ms,
-                         double v_th, double margin, const double* __restrict spike_start,
+SlowCounts pc_slow_cells(int n, double t_ms, double t_end, double spike_duration_ms, double v_th,
+                         double margin, const double* __restrict spike_start,
                          const double* __restrict v0, const double* __restrict v1,
                          const double* __restrict dv_last, int* __restrict kind,
                          int* __restrict inside, int* __restrict leaving, int* __restrict near) {
@@ -206,7 +195,6 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
   const int n = size(), k = substeps_;
   const PcReducedParams& p = params;
   const double h = dt_ms, hs = h / k, t_end = t_ms + h;
-  const GateTableView ca_step = ca_table_.view(), m_step = m_table_.view();
   // Fast path for every cell as if it were between spikes (vectorised): `substeps_`
   // exponential-Euler membrane sub-steps with the gates at their start-of-step values and exact
   // sub-step averages of the synaptic conductances (the gates change little in a step and feed
@@ -225,15 +213,17 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
                     v_sum_.data(), dv_last_.data(), c.data(), m.data(), g_ampa_nS.data(),
                     g_gaba_nS.data());
   }
-  pc_gates_step(ca_step, m_step, n, 1.0 / k, c.data(), m.data(), v_sum_.data(), c_next_.data(),
-                m_next_.data());
+  // Both gates relaxed over the whole step at the step's mean voltage (the tables' decay is for
+  // one step; they share one grid, so the voltage is located once).
+  relax_gate_pair(gates_step_.view(), n, 1.0 / k, v_sum_.data(), c.data(), m.data(), c_next_.data(),
+                  m_next_.data());
   // Slow paths: cells inside a triangular spike (gates advanced by the exact triangle map),
   // leaving one, or near threshold (re-integrated with kFineSubsteps sub-steps, the crossing
   // solved for exactly inside its sub-step).
-  const SlowCounts slow = pc_slow_cells(
-      n, t_ms, t_end, p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv,
-      spike_start_ms.data(), v_mV.data(), v_next_.data(), dv_last_.data(), kind_.data(),
-      inside_.data(), leaving_.data(), near_.data());
+  const SlowCounts slow =
+      pc_slow_cells(n, t_ms, t_end, p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv,
+                    spike_start_ms.data(), v_mV.data(), v_next_.data(), dv_last_.data(),
+                    kind_.data(), inside_.data(), leaving_.data(), near_.data());
   n_inside_ = slow.inside;
   n_leaving_ = slow.leaving;
   n_near_ = slow.near;
@@ -338,38 +328,49 @@ namespace {
 // The gate tables' decay is for one sub-step hf.
 // Not inlined: inlined into near_threshold() the restrict pointers lose their meaning and the
 // loop no longer vectorises.
-[[gnu::noinline]] void pc_near_substeps(
-    const PcReducedParams p, const GateTableView ca, const GateTableView mt, int count, double hf,
-    double de, double di, double* __restrict v, double* __restrict c, double* __restrict m,
-    double* __restrict ge, double* __restrict gi, double* __restrict crossed,
-    double* __restrict sub, double* __restrict v0, double* __restrict v1, double* __restrict v_inf,
-    double* __restrict rate, double* __restrict c0, double* __restrict m0, int substeps) {
+[[gnu::noinline]] void pc_near_membrane(const PcReducedParams p, int count, int s, double hf,
+                                        double de, double di, double* __restrict v,
+                                        const double* __restrict c, const double* __restrict m,
+                                        double* __restrict ge, double* __restrict gi,
+                                        double* __restrict crossed, double* __restrict sub,
+                                        double* __restrict v0, double* __restrict v1,
+                                        double* __restrict v_inf, double* __restrict rate,
+                                        double* __restrict c0, double* __restrict m0,
+                                        double* __restrict v_sum) {
+  for (int q = 0; q < count; ++q) {
+    const PcUpdate u = pc_update(p, v[q], c[q], m[q], ge[q], gi[q], hf);
+    const bool alive = crossed[q] == 0.0;
+    const bool cross_now = alive & (u.v >= p.v_threshold_mV);  // & not &&: no branch
+    v0[q] = cross_now ? v[q] : v0[q];
+    v1[q] = cross_now ? u.v : v1[q];
+    v_inf[q] = cross_now ? u.v_inf : v_inf[q];
+    rate[q] = cross_now ? u.rate_per_ms : rate[q];
+    c0[q] = cross_now ? c[q] : c0[q];
+    m0[q] = cross_now ? m[q] : m0[q];
+    sub[q] = cross_now ? s : sub[q];
+    v_sum[q] = v[q] + u.v;  // the gates relax at the sub-step's mean voltage, v_sum / 2
+    // A crossed cell's v, c, m are not read after the sub-steps (its crossing sub-step is kept
+    // above), so they go on unconditionally.
+    v[q] = u.v;
+    crossed[q] = cross_now ? 1.0 : crossed[q];
+    ge[q] *= de;
+    gi[q] *= di;
+  }
+}
+
+// kFineSubsteps sub-steps of `count` gathered near-threshold cells, vectorised across the
+// cells: the membrane (above), then both gates from the paired tables (decay for one sub-step
+// hf). A cell that crosses keeps its crossing sub-step's start and end (crossed = 1, sub = its
+// index); the others end the step in v, c, m.
+void pc_near_substeps(const PcReducedParams& p, const GatePairView gates, int count, double hf,
+                      double de, double di, double* v, double* c, double* m, double* ge, double* gi,
+                      double* crossed, double* sub, double* v0, double* v1, double* v_inf,
+                      double* rate, double* c0, double* m0, double* v_sum, int substeps) {
   for (int q = 0; q < count; ++q) crossed[q] = 0.0;
   for (int s = 0; s < substeps; ++s) {
-    for (int q = 0; q < count; ++q) {
-      const PcUpdate u = pc_update(p, v[q], c[q], m[q], ge[q], gi[q], hf);
-      const bool alive = crossed[q] == 0.0;
-      const bool cross_now = alive & (u.v >= p.v_threshold_mV);  // & not &&: no branch
-      v0[q] = cross_now ? v[q] : v0[q];
-      v1[q] = cross_now ? u.v : v1[q];
-      v_inf[q] = cross_now ? u.v_inf : v_inf[q];
-      rate[q] = cross_now ? u.rate_per_ms : rate[q];
-      c0[q] = cross_now ? c[q] : c0[q];
-      m0[q] = cross_now ? m[q] : m0[q];
-      sub[q] = cross_now ? s : sub[q];
-      const double v_mean = 0.5 * (v[q] + u.v);
-      const GridPoint g = ca.locate(v_mean);
-      const double c1 = ca.relax_fixed_step(c[q], g), m1 = mt.relax_fixed_step(m[q], g);
-      // A crossed cell's v, c, m are not read after the loop (its crossing sub-step is kept
-      // above), so they go on unconditionally: a select would let the compiler sink the gate
-      // tables' loads under a condition, which stops the loop from vectorising.
-      v[q] = u.v;
-      c[q] = c1;
-      m[q] = m1;
-      crossed[q] = cross_now ? 1.0 : crossed[q];
-      ge[q] *= de;
-      gi[q] *= di;
-    }
+    pc_near_membrane(p, count, s, hf, de, di, v, c, m, ge, gi, crossed, sub, v0, v1, v_inf, rate,
+                     c0, m0, v_sum);
+    relax_gate_pair(gates, count, 0.5, v_sum, c, m, c, m);
   }
 }
 }  // namespace
@@ -400,10 +401,10 @@ void PcReducedLayer::near_threshold(double t_ms, std::vector<int>* spiking,
     b.ge[q] = b.ge[0];
     b.gi[q] = b.gi[0];
   }
-  pc_near_substeps(p, ca_fine_table_.view(), m_fine_table_.view(), padded, hf, ampa_fine_.decay,
-                   gaba_fine_.decay, b.v.data(), b.c.data(), b.m.data(), b.ge.data(), b.gi.data(),
-                   b.crossed.data(), b.sub.data(), b.v0.data(), b.v1.data(), b.v_inf.data(),
-                   b.rate.data(), b.c0.data(), b.m0.data(), kFineSubsteps);
+  pc_near_substeps(p, gates_fine_.view(), padded, hf, ampa_fine_.decay, gaba_fine_.decay,
+                   b.v.data(), b.c.data(), b.m.data(), b.ge.data(), b.gi.data(), b.crossed.data(),
+                   b.sub.data(), b.v0.data(), b.v1.data(), b.v_inf.data(), b.rate.data(),
+                   b.c0.data(), b.m0.data(), b.v_sum.data(), kFineSubsteps);
   for (int q = 0; q < count; ++q) {
     const int i = near_[q];
     if (b.crossed[q] == 0.0) {

@@ -99,6 +99,7 @@ struct PcReducedLayer {
   TriangleGateMap ca_map_, m_map_;
   GateTable ca_table_, m_table_;            // Ca and M gates, decay over one step
   GateTable ca_fine_table_, m_fine_table_;  // decay over one near-threshold sub-step
+  GatePairTable gates_step_, gates_fine_;   // the same, both gates in one record per interval
   double nS_to_mS_cm2_;
   std::vector<double> v_next_, c_next_, m_next_, v_sum_, dv_last_;
 
@@ -121,6 +122,7 @@ struct PcReducedLayer {
     std::vector<double> v, c, m, ge, gi;              // running state
     std::vector<double> crossed, sub;                 // crossing flag (0/1), its sub-step
     std::vector<double> v0, v1, v_inf, rate, c0, m0;  // the crossing sub-step's start and end
+    std::vector<double> v_sum;                        // sub-step start + end voltage
     void resize(int n);
   } near_batch_;
 };

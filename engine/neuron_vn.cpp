@@ -235,8 +235,8 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // Padding lanes repeat the first cell (results unread): whole vectors, no scalar remainder.
   const int padded = padded_batch_size(count);
   for (int q = count; q < padded; ++q) {
-    for (auto* x : {&f.v, &f.slope, &f.ga, &f.gn, &f.gg, &f.fa, &f.fn, &f.fg, &f.da, &f.dn, &f.dg,
-                    &f.hf})
+    for (auto* x :
+         {&f.v, &f.slope, &f.ga, &f.gn, &f.gg, &f.fa, &f.fn, &f.fg, &f.da, &f.dn, &f.dg, &f.hf})
       (*x)[q] = (*x)[0];
   }
   vn_fine_substeps(p, block, padded, kFineSubsteps, f.v.data(), f.slope.data(), f.ga.data(),
