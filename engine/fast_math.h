@@ -35,4 +35,22 @@ namespace vorbench {
   return p * std::bit_cast<double>(scale);
 }
 
+// Single-precision counterpart for the fast paths that vectorise 16 floats at a time: relative
+// error below 2e-7 for |x| <= 87 (Taylor series to r^7, |r| <= ln2 / 2: truncation < 6e-9, the
+// rest is float rounding). Same construction, same reproducibility, same caller's domain rule.
+[[gnu::always_inline]] inline float exp_fast_f(float x) {
+  constexpr float kShift = 12582912.0f;  // 1.5 * 2^23: rounds to an integer in the low bits
+  const float kd = x * 1.44269504f + kShift;
+  const std::uint32_t kbits = std::bit_cast<std::uint32_t>(kd);
+  const float k = kd - kShift;
+  const float r = (x - k * 0.693145751953125f) - k * 1.428606765330187e-06f;
+  const float r2 = r * r, r4 = r2 * r2;
+  const float p01 = 1.0f + r, p23 = 0.5f + r * (1.0f / 6.0f),
+              p45 = 1.0f / 24.0f + r * (1.0f / 120.0f), p67 = 1.0f / 720.0f + r * (1.0f / 5040.0f);
+  const float p = (p01 + r2 * p23) + r4 * (p45 + r2 * p67);
+  // 2^k: the low bits of kbits hold k (two's complement); shifted into the exponent field.
+  const std::uint32_t scale = (kbits + 127u) << 23;
+  return p * std::bit_cast<float>(scale);
+}
+
 }  // namespace vorbench

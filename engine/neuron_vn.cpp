@@ -111,17 +111,34 @@ int vn_slow_cells(int n, double t_ms, double v_th, double margin,
 
 // One fast-path sub-step of every cell (the loop that must vectorise: raw restrict pointers and
 // the parameters by value): the NMDA block at the voltage extrapolated to the middle of the
-// sub-step from the previous sub-step's change dv.
-void vn_fast_substep(const VnParams p, const VoltageTableView block, int n, double hs, double fa,
-                     double fn, double fg, double* __restrict v_sub, double* __restrict dv_sub,
+// sub-step from the previous sub-step's change dv. The step's change is computed in single
+// precision (16 cells per AVX-512 vector instead of 8, and the NMDA block computed rather than
+// looked up: no per-cell gather) and added to the double voltage, so that rounding stays
+// relative to the change (~1e-7 of it), far below the scheme's error; the cells near threshold
+// are integrated again in double (vn_fine_substeps).
+void vn_fast_substep(const VnParams p, int n, double hs, double fa, double fn, double fg,
+                     double* __restrict v_sub, double* __restrict dv_sub,
                      const double* __restrict ga, const double* __restrict gn,
                      const double* __restrict gg) {
+  const float g_leak = static_cast<float>(p.g_leak_nS),
+              leak_drive = static_cast<float>(p.g_leak_nS * p.e_leak_mV),
+              e_ampa = static_cast<float>(p.e_ampa_mV), e_nmda = static_cast<float>(p.e_nmda_mV),
+              e_gaba = static_cast<float>(p.e_gaba_mV),
+              minus_h_per_c = static_cast<float>(-hs / p.c_pF), fa_f = static_cast<float>(fa),
+              fn_f = static_cast<float>(fn), fg_f = static_cast<float>(fg);
   for (int i = 0; i < n; ++i) {
     const double v = v_sub[i];
-    const double v_block = v + 0.5 * dv_sub[i];
-    const double v1 = vn_update(p, v, ga[i] * fa, gn[i] * fn, gg[i] * fg, block.at(v_block), hs).v;
-    dv_sub[i] = v1 - v;
-    v_sub[i] = v1;
+    const float vf = static_cast<float>(v);
+    const float v_block = vf + 0.5f * static_cast<float>(dv_sub[i]);
+    // Eq. (9), as nmda_block() in single precision.
+    const float block = 1.0f / (1.0f + exp_fast_f(-0.062f * v_block) * (1.2f / 3.57f));
+    const float a = static_cast<float>(ga[i]) * fa_f, b = static_cast<float>(gn[i]) * fn_f * block,
+                g = static_cast<float>(gg[i]) * fg_f;
+    const float g_total = g_leak + a + b + g;
+    const float v_inf = (leak_drive + a * e_ampa + b * e_nmda + g * e_gaba) / g_total;
+    const float dv = (v_inf - vf) * (1.0f - exp_fast_f(minus_h_per_c * g_total));
+    dv_sub[i] = dv;
+    v_sub[i] = v + dv;
   }
 }
 
@@ -173,8 +190,8 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   std::copy(dv_prev_mV_.begin(), dv_prev_mV_.end(), dv_next_mV_.begin());
   double fa = ampa_sub_.average, fn = nmda_sub_.average, fg = gaba_sub_.average;
   for (int s = 0; s < substeps; ++s) {
-    vn_fast_substep(p, nmda_block_table_.view(), n, hs, fa, fn, fg, v_next_mV_.data(),
-                    dv_next_mV_.data(), g_ampa_nS.data(), g_nmda_nS.data(), g_gaba_nS.data());
+    vn_fast_substep(p, n, hs, fa, fn, fg, v_next_mV_.data(), dv_next_mV_.data(), g_ampa_nS.data(),
+                    g_nmda_nS.data(), g_gaba_nS.data());
     fa *= ampa_sub_.decay;
     fn *= nmda_sub_.decay;
     fg *= gaba_sub_.decay;
