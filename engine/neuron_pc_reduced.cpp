@@ -151,17 +151,34 @@ struct PcUpdate {
 }
 
 // One fast-path membrane sub-step of every cell (the loop that must vectorise: raw restrict
-// pointers and the parameters by value); accumulates the sub-step mean voltages.
+// pointers and the parameters by value); accumulates the sub-step mean voltages. The change is
+// computed in single precision (16 cells per AVX-512 vector instead of 8) and added to the
+// double voltage, so that rounding stays relative to the change (~1e-7 of it), far below the
+// scheme's error; cells near threshold are integrated again in double (pc_near_substeps).
 void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, double fi,
                      double* __restrict v_sub, double* __restrict v_sum, double* __restrict dv_last,
                      const double* __restrict c, const double* __restrict m,
                      const double* __restrict ga, const double* __restrict gg) {
+  const float g_leak = static_cast<float>(p.g_leak_mS_cm2),
+              leak_drive = static_cast<float>(p.g_leak_mS_cm2 * p.e_leak_mV),
+              g_ca_max = static_cast<float>(p.g_ca_mS_cm2),
+              g_m_max = static_cast<float>(p.g_m_mS_cm2), e_ca = static_cast<float>(p.e_ca_mV),
+              e_m = static_cast<float>(p.e_m_mV), e_ampa = static_cast<float>(p.e_ampa_mV),
+              e_gaba = static_cast<float>(p.e_gaba_mV),
+              minus_h_per_c = static_cast<float>(-hs / p.c_m_uF_cm2), fe_f = static_cast<float>(fe),
+              fi_f = static_cast<float>(fi);
   for (int i = 0; i < n; ++i) {
     const double v = v_sub[i];
-    const double v1 = pc_update(p, v, c[i], m[i], ga[i] * fe, gg[i] * fi, hs).v;
-    v_sum[i] += 0.5 * (v + v1);
-    dv_last[i] = v1 - v;
-    v_sub[i] = v1;
+    const float vf = static_cast<float>(v), cf = static_cast<float>(c[i]);
+    const float g_ca = g_ca_max * cf * cf, g_m = g_m_max * static_cast<float>(m[i]);
+    const float ge = static_cast<float>(ga[i]) * fe_f, gi = static_cast<float>(gg[i]) * fi_f;
+    const float g_total = g_leak + g_ca + g_m + ge + gi;
+    const float v_inf =
+        (leak_drive + g_ca * e_ca + g_m * e_m + ge * e_ampa + gi * e_gaba) / g_total;
+    const float dv = (v_inf - vf) * (1.0f - exp_fast_f(minus_h_per_c * g_total));
+    v_sum[i] += v + 0.5 * static_cast<double>(dv);  // (v + v1) / 2 of the sub-step
+    dv_last[i] = dv;
+    v_sub[i] = v + dv;
   }
 }
 
