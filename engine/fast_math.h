@@ -53,4 +53,23 @@ namespace vorbench {
   return p * std::bit_cast<float>(scale);
 }
 
+// 1 - e^-x in single precision without the cancellation of 1 - exp_fast_f(-x) at small x
+// (relative error ~2e-7 throughout; an exponential-Euler step's relaxed fraction, so that tiny
+// steps keep their accuracy): exp_fast_f's reduction e^-x = 2^k e^r with the series of e^r - 1,
+// so 1 - e^-x = -(2^k (e^r - 1) + (2^k - 1)), exact in its leading term for k = 0. Domain as
+// exp_fast_f.
+[[gnu::always_inline]] inline float one_minus_exp_neg_f(float x) {
+  constexpr float kShift = 12582912.0f;  // 1.5 * 2^23
+  const float kd = -x * 1.44269504f + kShift;
+  const std::uint32_t kbits = std::bit_cast<std::uint32_t>(kd);
+  const float k = kd - kShift;
+  const float r = (-x - k * 0.693145751953125f) - k * 1.428606765330187e-06f;
+  const float r2 = r * r, r4 = r2 * r2;
+  const float em1 = (r + r2 * (0.5f + r * (1.0f / 6.0f))) +
+                    r4 * ((1.0f / 24.0f + r * (1.0f / 120.0f)) +
+                          r2 * (1.0f / 720.0f + r * (1.0f / 5040.0f)));  // e^r - 1
+  const float scale = std::bit_cast<float>((kbits + 127u) << 23);        // 2^k
+  return -(scale * em1 + (scale - 1.0f));
+}
+
 }  // namespace vorbench

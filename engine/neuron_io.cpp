@@ -149,6 +149,30 @@ inline IoUpdate io_update(const IoParams& p, double v, double ga, double gg, dou
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
+// One fast-path sub-step of every cell (vectorised: raw restrict pointers, parameters by
+// value). The change is computed in single precision (16 cells per AVX-512 vector) and added to
+// the double voltage, so that rounding stays relative to the change (~1e-7 of it); cells near
+// threshold are integrated again in double (IoLayer::fine_step).
+void io_free_substep(const IoParams p, int n, double hs, double fa, double fg,
+                     const double* __restrict v_from, double* __restrict v_to,
+                     const double* __restrict ga, const double* __restrict gg,
+                     const double* __restrict g_gap, const double* __restrict gap_drive) {
+  const float g_leak = static_cast<float>(p.g_leak_nS),
+              leak_drive = static_cast<float>(p.g_leak_nS * p.e_leak_mV),
+              e_ampa = static_cast<float>(p.e_ampa_mV), e_gaba = static_cast<float>(p.e_gaba_mV),
+              h_per_c = static_cast<float>(hs / p.c_pF), fa_f = static_cast<float>(fa),
+              fg_f = static_cast<float>(fg);
+  for (int i = 0; i < n; ++i) {
+    const double v = v_from[i];
+    const float a = static_cast<float>(ga[i]) * fa_f, g = static_cast<float>(gg[i]) * fg_f;
+    const float gj = static_cast<float>(g_gap[i]);
+    const float g_total = g_leak + a + g + gj;
+    const float v_inf =
+        (leak_drive + a * e_ampa + g * e_gaba + static_cast<float>(gap_drive[i])) / g_total;
+    v_to[i] = v + (v_inf - static_cast<float>(v)) * one_minus_exp_neg_f(h_per_c * g_total);
+  }
+}
+
 // Eq. (11) as a conductance: the current into a cell at v from a neighbour at v_other is
 // g (v_other - v) with g = w (0.6 exp(-(v_other - v)^2 / 50^2) + 0.4).
 inline double junction_conductance_nS(double w_nS, double v, double v_other) {
@@ -263,11 +287,8 @@ void IoLayer::free_substep_all(int s, const double* v_from, double* v_to) {
   const double hs = dt_ms / substeps_;
   const double fa = ampa_sub_.average * sub_decay_ampa_[s],
                fg = gaba_sub_.average * sub_decay_gaba_[s];
-  for (int i = 0; i < n; ++i) {
-    v_to[i] = io_update(p, v_from[i], g_ampa_nS[i] * fa, g_gaba_nS[i] * fg, g_gap_nS_[i],
-                        gap_drive_[i], hs)
-                  .v;
-  }
+  io_free_substep(p, n, hs, fa, fg, v_from, v_to, g_ampa_nS.data(), g_gaba_nS.data(),
+                  g_gap_nS_.data(), gap_drive_.data());
 }
 
 void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* spike_times_ms) {

@@ -165,7 +165,7 @@ void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, doubl
               g_m_max = static_cast<float>(p.g_m_mS_cm2), e_ca = static_cast<float>(p.e_ca_mV),
               e_m = static_cast<float>(p.e_m_mV), e_ampa = static_cast<float>(p.e_ampa_mV),
               e_gaba = static_cast<float>(p.e_gaba_mV),
-              minus_h_per_c = static_cast<float>(-hs / p.c_m_uF_cm2), fe_f = static_cast<float>(fe),
+              h_per_c = static_cast<float>(hs / p.c_m_uF_cm2), fe_f = static_cast<float>(fe),
               fi_f = static_cast<float>(fi);
   for (int i = 0; i < n; ++i) {
     const double v = v_sub[i];
@@ -175,7 +175,7 @@ void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, doubl
     const float g_total = g_leak + g_ca + g_m + ge + gi;
     const float v_inf =
         (leak_drive + g_ca * e_ca + g_m * e_m + ge * e_ampa + gi * e_gaba) / g_total;
-    const float dv = (v_inf - vf) * (1.0f - exp_fast_f(minus_h_per_c * g_total));
+    const float dv = (v_inf - vf) * one_minus_exp_neg_f(h_per_c * g_total);
     v_sum[i] += v + 0.5 * static_cast<double>(dv);  // (v + v1) / 2 of the sub-step
     dv_last[i] = dv;
     v_sub[i] = v + dv;

@@ -123,9 +123,9 @@ void vn_fast_substep(const VnParams p, int n, double hs, double fa, double fn, d
   const float g_leak = static_cast<float>(p.g_leak_nS),
               leak_drive = static_cast<float>(p.g_leak_nS * p.e_leak_mV),
               e_ampa = static_cast<float>(p.e_ampa_mV), e_nmda = static_cast<float>(p.e_nmda_mV),
-              e_gaba = static_cast<float>(p.e_gaba_mV),
-              minus_h_per_c = static_cast<float>(-hs / p.c_pF), fa_f = static_cast<float>(fa),
-              fn_f = static_cast<float>(fn), fg_f = static_cast<float>(fg);
+              e_gaba = static_cast<float>(p.e_gaba_mV), h_per_c = static_cast<float>(hs / p.c_pF),
+              fa_f = static_cast<float>(fa), fn_f = static_cast<float>(fn),
+              fg_f = static_cast<float>(fg);
   for (int i = 0; i < n; ++i) {
     const double v = v_sub[i];
     const float vf = static_cast<float>(v);
@@ -136,7 +136,7 @@ void vn_fast_substep(const VnParams p, int n, double hs, double fa, double fn, d
                 g = static_cast<float>(gg[i]) * fg_f;
     const float g_total = g_leak + a + b + g;
     const float v_inf = (leak_drive + a * e_ampa + b * e_nmda + g * e_gaba) / g_total;
-    const float dv = (v_inf - vf) * (1.0f - exp_fast_f(minus_h_per_c * g_total));
+    const float dv = (v_inf - vf) * one_minus_exp_neg_f(h_per_c * g_total);
     dv_sub[i] = dv;
     v_sub[i] = v + dv;
   }

@@ -24,6 +24,26 @@ TEST(FastMath, ExpFastMatchesStdExp) {
   EXPECT_EQ(exp_fast(0.0), 1.0);
 }
 
+TEST(FastMath, SinglePrecisionExpAndRelaxedFraction) {
+  double worst_exp = 0.0, worst_fraction = 0.0;
+  for (float x = -87.0f; x <= 87.0f; x += 0.00731f) {
+    const double exact = std::exp(static_cast<double>(x));
+    worst_exp = std::max(worst_exp, std::fabs(exp_fast_f(x) - exact) / exact);
+  }
+  // 1 - e^-x from tiny steps (where 1 - exp(-x) in float would cancel) to large ones.
+  for (double x = 1e-9; x <= 80.0; x *= 1.001) {
+    const float xf = static_cast<float>(x);
+    const double exact = -std::expm1(-static_cast<double>(xf));
+    worst_fraction = std::max(worst_fraction, std::fabs(one_minus_exp_neg_f(xf) - exact) / exact);
+  }
+  std::printf("[ exp_fast_f ] max relative error %.3g; one_minus_exp_neg_f %.3g\n", worst_exp,
+              worst_fraction);
+  EXPECT_LT(worst_exp, 3e-7);
+  EXPECT_LT(worst_fraction, 3e-7);
+  EXPECT_EQ(exp_fast_f(0.0f), 1.0f);
+  EXPECT_EQ(one_minus_exp_neg_f(0.0f), 0.0f);
+}
+
 // Relative error of a tabulated quantity against its exact value, over the voltages the
 // models visit, with an absolute floor for quantities that pass through zero.
 template <class Table, class Exact>
