@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <vector>
 
 #if defined(__AVX512F__)
@@ -137,6 +138,37 @@ class GatePairTable {
   std::vector<GatePairRecord> rec_;
 };
 
+#if defined(__AVX512F__)
+// Eight 64-byte records (8 doubles each, aligned; record k at base + 8 k) loaded for the lanes'
+// indices k and transposed in registers: f[j] holds field j of the eight records.
+[[gnu::always_inline]] inline void load_records_transposed(const double* base, __m256i k,
+                                                           __m512d f[8]) {
+  alignas(32) int kk[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(kk), k);
+  __m512d r[8];
+  for (int j = 0; j < 8; ++j) r[j] = _mm512_load_pd(base + 8 * static_cast<std::ptrdiff_t>(kk[j]));
+  const __m512i lo = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13),
+                hi = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+  const __m512d t0 = _mm512_unpacklo_pd(r[0], r[1]), t1 = _mm512_unpackhi_pd(r[0], r[1]),
+                t2 = _mm512_unpacklo_pd(r[2], r[3]), t3 = _mm512_unpackhi_pd(r[2], r[3]),
+                t4 = _mm512_unpacklo_pd(r[4], r[5]), t5 = _mm512_unpackhi_pd(r[4], r[5]),
+                t6 = _mm512_unpacklo_pd(r[6], r[7]), t7 = _mm512_unpackhi_pd(r[6], r[7]);
+  // Records 0-3 and 4-7 of fields (0, 4), (2, 6), (1, 5), (3, 7).
+  const __m512d u0 = _mm512_permutex2var_pd(t0, lo, t2), u1 = _mm512_permutex2var_pd(t0, hi, t2),
+                u2 = _mm512_permutex2var_pd(t1, lo, t3), u3 = _mm512_permutex2var_pd(t1, hi, t3),
+                w0 = _mm512_permutex2var_pd(t4, lo, t6), w1 = _mm512_permutex2var_pd(t4, hi, t6),
+                w2 = _mm512_permutex2var_pd(t5, lo, t7), w3 = _mm512_permutex2var_pd(t5, hi, t7);
+  f[0] = _mm512_shuffle_f64x2(u0, w0, 0x44);
+  f[4] = _mm512_shuffle_f64x2(u0, w0, 0xee);
+  f[2] = _mm512_shuffle_f64x2(u1, w1, 0x44);
+  f[6] = _mm512_shuffle_f64x2(u1, w1, 0xee);
+  f[1] = _mm512_shuffle_f64x2(u2, w2, 0x44);
+  f[5] = _mm512_shuffle_f64x2(u2, w2, 0xee);
+  f[3] = _mm512_shuffle_f64x2(u3, w3, 0x44);
+  f[7] = _mm512_shuffle_f64x2(u3, w3, 0xee);
+}
+#endif
+
 // Both gates of cells [0, n) relaxed over the tables' step at the voltages scale * x[i]:
 // a_out[i] = x0_a + (a_in[i] - x0_a) decay_a, the same for b. In place is allowed.
 inline void relax_gate_pair(const GatePairView g, int n, double scale, const double* x,
@@ -146,9 +178,6 @@ inline void relax_gate_pair(const GatePairView g, int n, double scale, const dou
   const __m512d vscale = _mm512_set1_pd(scale), vmin = _mm512_set1_pd(g.v_min_mV),
                 per = _mm512_set1_pd(g.per_mV), last = _mm512_set1_pd(g.last),
                 zero = _mm512_setzero_pd();
-  // 8x8 transpose of the cells' records (rows) into one vector per field.
-  const __m512i lo = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13),
-                hi = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
   for (; i + 8 <= n; i += 8) {
     const __m512d pos = _mm512_min_pd(
         _mm512_max_pd(_mm512_mul_pd(_mm512_fmsub_pd(_mm512_loadu_pd(x + i), vscale, vmin), per),
@@ -157,27 +186,10 @@ inline void relax_gate_pair(const GatePairView g, int n, double scale, const dou
     const __m256i k = _mm512_cvttpd_epi32(pos);
     const __m512d u =
         _mm512_sub_pd(pos, _mm512_roundscale_pd(pos, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC));
-    alignas(32) int kk[8];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(kk), k);
-    __m512d r[8];
-    for (int j = 0; j < 8; ++j) r[j] = _mm512_load_pd(&g.rec[kk[j]].x0_a);
-    const __m512d t0 = _mm512_unpacklo_pd(r[0], r[1]), t1 = _mm512_unpackhi_pd(r[0], r[1]),
-                  t2 = _mm512_unpacklo_pd(r[2], r[3]), t3 = _mm512_unpackhi_pd(r[2], r[3]),
-                  t4 = _mm512_unpacklo_pd(r[4], r[5]), t5 = _mm512_unpackhi_pd(r[4], r[5]),
-                  t6 = _mm512_unpacklo_pd(r[6], r[7]), t7 = _mm512_unpackhi_pd(r[6], r[7]);
-    // Rows 0-3 and 4-7 of fields (0, 4), (2, 6), (1, 5), (3, 7).
-    const __m512d u0 = _mm512_permutex2var_pd(t0, lo, t2), u1 = _mm512_permutex2var_pd(t0, hi, t2),
-                  u2 = _mm512_permutex2var_pd(t1, lo, t3), u3 = _mm512_permutex2var_pd(t1, hi, t3),
-                  w0 = _mm512_permutex2var_pd(t4, lo, t6), w1 = _mm512_permutex2var_pd(t4, hi, t6),
-                  w2 = _mm512_permutex2var_pd(t5, lo, t7), w3 = _mm512_permutex2var_pd(t5, hi, t7);
-    const __m512d x0_a = _mm512_shuffle_f64x2(u0, w0, 0x44),
-                  x0_b = _mm512_shuffle_f64x2(u0, w0, 0xee),
-                  d_a = _mm512_shuffle_f64x2(u1, w1, 0x44),
-                  d_b = _mm512_shuffle_f64x2(u1, w1, 0xee),
-                  dx0_a = _mm512_shuffle_f64x2(u2, w2, 0x44),
-                  dx0_b = _mm512_shuffle_f64x2(u2, w2, 0xee),
-                  dd_a = _mm512_shuffle_f64x2(u3, w3, 0x44),
-                  dd_b = _mm512_shuffle_f64x2(u3, w3, 0xee);
+    __m512d f[8];
+    load_records_transposed(reinterpret_cast<const double*>(g.rec), k, f);
+    const __m512d x0_a = f[0], dx0_a = f[1], d_a = f[2], dd_a = f[3], x0_b = f[4], dx0_b = f[5],
+                  d_b = f[6], dd_b = f[7];
     const __m512d inf_a = _mm512_fmadd_pd(u, dx0_a, x0_a), dec_a = _mm512_fmadd_pd(u, dd_a, d_a),
                   inf_b = _mm512_fmadd_pd(u, dx0_b, x0_b), dec_b = _mm512_fmadd_pd(u, dd_b, d_b);
     const __m512d a = _mm512_loadu_pd(a_in + i), b = _mm512_loadu_pd(b_in + i);

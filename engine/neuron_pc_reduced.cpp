@@ -4,6 +4,10 @@
 #include <cmath>
 #include <stdexcept>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 #include "engine/compact.h"
 #include "engine/fast_math.h"
 #include "engine/param_registry.h"
@@ -74,6 +78,14 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
   }
   ca_map_ = TriangleGateMap(triangle_, pc_ca_rates);
   m_map_ = TriangleGateMap(triangle_, pc_m_rates);
+  triangle_pair_.resize(TriangleGateMap::kPoints);  // intervals 0 .. kPoints - 1
+  for (int k = 0; k < TriangleGateMap::kPoints; ++k) {
+    triangle_pair_[k] = {ca_map_.a_at(k), ca_map_.a_at(k + 1) - ca_map_.a_at(k),
+                         ca_map_.b_at(k), ca_map_.b_at(k + 1) - ca_map_.b_at(k),
+                         m_map_.a_at(k),  m_map_.a_at(k + 1) - m_map_.a_at(k),
+                         m_map_.b_at(k),  m_map_.b_at(k + 1) - m_map_.b_at(k)};
+  }
+  for (auto* x : {&inside_since_, &inside_c_, &inside_m_}) x->resize(padded_batch_size(n));
   ca_table_ = GateTable(pc_ca_rates, dt);
   m_table_ = GateTable(pc_m_rates, dt);
   ca_fine_table_ = GateTable(pc_ca_rates, dt / kFineSubsteps);
@@ -256,7 +268,64 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
   }
 }
 
+#if defined(__AVX512F__)
+namespace {
+// The cells inside a spike at since[q] ms after their crossing (v, Ca and M gates from their
+// values at the crossing), 8 per AVX-512 vector (count whole vectors); the same arithmetic as
+// TriangleSpike::voltage_mV and TriangleGateMap::from_crossing.
+void pc_inside_vector(const TriangleSpike tri, const TrianglePairRecord* rec, double per_ms,
+                      int count, const double* since, const double* c_x, const double* m_x,
+                      double* v_out, double* c_out, double* m_out) {
+  const double rise_ms = tri.duration_ms * tri.rise_fraction, fall_ms = tri.duration_ms - rise_ms;
+  const __m512d rise = _mm512_set1_pd(rise_ms), fall = _mm512_set1_pd(fall_ms),
+                v_th = _mm512_set1_pd(tri.v_threshold_mV), peak = _mm512_set1_pd(tri.v_peak_mV),
+                up = _mm512_set1_pd(tri.v_peak_mV - tri.v_threshold_mV),
+                down = _mm512_set1_pd(tri.v_end_mV - tri.v_peak_mV), one = _mm512_set1_pd(1.0),
+                per = _mm512_set1_pd(per_ms), zero = _mm512_setzero_pd(),
+                points = _mm512_set1_pd(TriangleGateMap::kPoints);
+  const __m256i last_k = _mm256_set1_epi32(TriangleGateMap::kPoints - 1);
+  for (int q = 0; q < count; q += 8) {
+    const __m512d s = _mm512_loadu_pd(since + q);
+    const __m512d rising = _mm512_fmadd_pd(up, _mm512_div_pd(s, rise), v_th);
+    const __m512d falling = _mm512_fmadd_pd(
+        down, _mm512_min_pd(one, _mm512_div_pd(_mm512_sub_pd(s, rise), fall)), peak);
+    _mm512_storeu_pd(
+        v_out + q, _mm512_mask_blend_pd(_mm512_cmp_pd_mask(s, rise, _CMP_LE_OQ), falling, rising));
+    const __m512d x = _mm512_min_pd(_mm512_max_pd(_mm512_mul_pd(s, per), zero), points);
+    const __m256i k = _mm256_min_epi32(_mm512_cvttpd_epi32(x), last_k);
+    const __m512d u = _mm512_sub_pd(x, _mm512_cvtepi32_pd(k));
+    __m512d f[8];
+    load_records_transposed(reinterpret_cast<const double*>(rec), k, f);
+    const __m512d a_c = _mm512_fmadd_pd(f[1], u, f[0]), b_c = _mm512_fmadd_pd(f[3], u, f[2]),
+                  a_m = _mm512_fmadd_pd(f[5], u, f[4]), b_m = _mm512_fmadd_pd(f[7], u, f[6]);
+    _mm512_storeu_pd(c_out + q, _mm512_fmadd_pd(a_c, _mm512_loadu_pd(c_x + q), b_c));
+    _mm512_storeu_pd(m_out + q, _mm512_fmadd_pd(a_m, _mm512_loadu_pd(m_x + q), b_m));
+  }
+}
+}  // namespace
+#endif
+
 void PcReducedLayer::inside_spike(double t_end) {
+#if defined(__AVX512F__)
+  // Gathered, whole vectors (padding lanes repeat the first cell), then scattered back.
+  const int count = n_inside_, padded = padded_batch_size(count);
+  if (count == 0) return;
+  for (int q = 0; q < padded; ++q) {
+    const int i = inside_[q < count ? q : 0];
+    inside_since_[q] = t_end - spike_start_ms[i];
+    inside_c_[q] = c_at_spike[i];
+    inside_m_[q] = m_at_spike[i];
+  }
+  pc_inside_vector(triangle_, triangle_pair_.data(), ca_map_.per_ms(), padded, inside_since_.data(),
+                   inside_c_.data(), inside_m_.data(), inside_since_.data(), inside_c_.data(),
+                   inside_m_.data());
+  for (int q = 0; q < count; ++q) {
+    const int i = inside_[q];
+    v_next_[i] = inside_since_[q];
+    c_next_[i] = inside_c_[q];
+    m_next_[i] = inside_m_[q];
+  }
+#else
   for (int q = 0; q < n_inside_; ++q) {
     const int i = inside_[q];
     const double to = t_end - spike_start_ms[i];
@@ -264,6 +333,7 @@ void PcReducedLayer::inside_spike(double t_end) {
     c_next_[i] = ca_map_.from_crossing(c_at_spike[i], to);
     m_next_[i] = m_map_.from_crossing(m_at_spike[i], to);
   }
+#endif
 }
 
 void PcReducedLayer::start_spike(int i, double t_spike, double ts, double v_before, double c_before,

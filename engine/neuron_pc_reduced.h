@@ -55,6 +55,11 @@ class TriangleGateMap {
   TriangleGateMap() = default;
   TriangleGateMap(const TriangleSpike& triangle, GateRates (*rates)(double v_mV));
   double advance(double x, double from_ms, double to_ms) const;
+  // The tabulated A and B at points 0 .. kPoints, kPoints / duration per ms.
+  static constexpr int kPoints = 1024;
+  double a_at(int k) const { return a_[k]; }
+  double b_at(int k) const { return b_[k]; }
+  double per_ms() const { return per_ms_; }
   // The gate since_ms after the crossing, from its value at the crossing: A(s) x(0) + B(s).
   double from_crossing(double x_at_crossing, double since_ms) const {
     double a, b;
@@ -63,7 +68,6 @@ class TriangleGateMap {
   }
 
  private:
-  static constexpr int kPoints = 1024;
   void lookup(double since_ms, double* a, double* b) const {
     const double x = std::clamp(since_ms * per_ms_, 0.0, static_cast<double>(kPoints));
     const int k = std::min(kPoints - 1, static_cast<int>(x));
@@ -73,6 +77,14 @@ class TriangleGateMap {
   }
   double ds_ms_ = 1.0, per_ms_ = 1.0;
   std::vector<double> a_, b_;
+};
+
+// The Ca and M triangle maps in one 64-byte record per interval k (A, its step to k + 1, B, its
+// step, for each gate): the cells inside a spike load one cache line each (gate_table.h's
+// load_records_transposed) instead of eight scattered doubles. Same arithmetic as
+// TriangleGateMap::from_crossing, so the same results.
+struct alignas(64) TrianglePairRecord {
+  double a_c, da_c, b_c, db_c, a_m, da_m, b_m, db_m;
 };
 
 struct PcReducedLayer {
@@ -97,9 +109,10 @@ struct PcReducedLayer {
   std::vector<double> sub_decay_ampa_, sub_decay_gaba_;
   TriangleSpike triangle_;
   TriangleGateMap ca_map_, m_map_;
-  GateTable ca_table_, m_table_;            // Ca and M gates, decay over one step
-  GateTable ca_fine_table_, m_fine_table_;  // decay over one near-threshold sub-step
-  GatePairTable gates_step_, gates_fine_;   // the same, both gates in one record per interval
+  std::vector<TrianglePairRecord> triangle_pair_;  // ca_map_ and m_map_ together
+  GateTable ca_table_, m_table_;                   // Ca and M gates, decay over one step
+  GateTable ca_fine_table_, m_fine_table_;         // decay over one near-threshold sub-step
+  GatePairTable gates_step_, gates_fine_;  // the same, both gates in one record per interval
   double nS_to_mS_cm2_;
   std::vector<double> v_next_, c_next_, m_next_, v_sum_, dv_last_;
 
@@ -117,6 +130,7 @@ struct PcReducedLayer {
   // kind code per cell (0 fast, 1 inside a spike, 2 leaving one, 4 near threshold).
   std::vector<int> kind_, inside_, leaving_, near_;
   int n_inside_ = 0, n_leaving_ = 0, n_near_ = 0;
+  std::vector<double> inside_since_, inside_c_, inside_m_;  // the inside cells gathered
   // Near-threshold cells gathered (structure of arrays) so that their fine sub-steps vectorise.
   struct NearBatch {
     std::vector<double> v, c, m, ge, gi;              // running state
