@@ -86,6 +86,10 @@ PcReducedLayer::PcReducedLayer(const PcReducedParams& p, int n, double dt)
                          m_map_.b_at(k),  m_map_.b_at(k + 1) - m_map_.b_at(k)};
   }
   for (auto* x : {&inside_since_, &inside_c_, &inside_m_}) x->resize(padded_batch_size(n));
+  for (auto* x : {&leaving_batch_.spike_start, &leaving_batch_.c_at, &leaving_batch_.m_at,
+                  &leaving_batch_.ge, &leaving_batch_.gi, &leaving_batch_.c, &leaving_batch_.m,
+                  &leaving_batch_.v1, &leaving_batch_.c1, &leaving_batch_.m1, &leaving_batch_.done})
+    x->resize(padded_batch_size(n));
   ca_table_ = GateTable(pc_ca_rates, dt);
   m_table_ = GateTable(pc_m_rates, dt);
   ca_fine_table_ = GateTable(pc_ca_rates, dt / kFineSubsteps);
@@ -352,38 +356,84 @@ void PcReducedLayer::start_spike(int i, double t_spike, double ts, double v_befo
   m_next_[i] = m_map_.from_crossing(m_at_spike[i], t_end - t_spike);
 }
 
+namespace {
+// The first, single exponential-Euler step of `count` gathered cells leaving a spike (from E_L
+// at the spike's end to the step's end), vectorised across the cells; the same arithmetic as
+// the scalar path it replaces. done[q] = 1 where that step ends below the near-threshold band
+// (v1, c1, m1 are then the cell's end of step); c, m are the gates at the spike's end, ge0, gi0
+// the synaptic conductances (mS/cm2) there.
+[[gnu::noinline]] void pc_leaving_first_step(
+    const PcReducedParams p, const GateTableView ca, const GateTableView mt, int count, double t_ms,
+    double t_end, double nS_to_mS_cm2, double ca_a, double ca_b, double m_a, double m_b,
+    double margin, const double* __restrict spike_start, const double* __restrict c_at,
+    const double* __restrict m_at, double* __restrict ge0, double* __restrict gi0,
+    double* __restrict c, double* __restrict m, double* __restrict v1, double* __restrict c1,
+    double* __restrict m1, double* __restrict done) {
+  for (int q = 0; q < count; ++q) {
+    const double spike_end = spike_start[q] + p.spike_duration_ms;
+    const double ci = ca_a * c_at[q] + ca_b, mi = m_a * m_at[q] + m_b;  // from_crossing
+    const double v = p.e_leak_mV;
+    const double rest = t_end - spike_end, skip = spike_end - t_ms;
+    const double ge = ge0[q] * nS_to_mS_cm2 * exp_fast(-skip / p.tau_ampa_ms);
+    const double gi = gi0[q] * nS_to_mS_cm2 * exp_fast(-skip / p.tau_gaba_ms);
+    const SynapseStep se = synapse_step_fast(rest, p.tau_ampa_ms);
+    const SynapseStep si = synapse_step_fast(rest, p.tau_gaba_ms);
+    const PcUpdate u = pc_update(p, v, ci, mi, ge * se.average, gi * si.average, rest);
+    const double v_mean = 0.5 * (v + u.v);
+    done[q] = u.v < p.v_threshold_mV - margin;
+    v1[q] = u.v;
+    c1[q] = ca.relax(ci, v_mean, rest);
+    m1[q] = mt.relax(mi, v_mean, rest);
+    c[q] = ci;
+    m[q] = mi;
+    ge0[q] = ge;
+    gi0[q] = gi;
+  }
+}
+}  // namespace
+
 void PcReducedLayer::leaving_spike(double t_ms, std::vector<int>* spiking,
                                    std::vector<double>* spike_times_ms) {
+  const int count = n_leaving_;
+  if (count == 0) return;
   const PcReducedParams& p = params;
   const GateTableView ca = ca_table_.view(), mt = m_table_.view();
   const double t_end = t_ms + dt_ms;
-  for (int q = 0; q < n_leaving_; ++q) {
+  // The rest of the step starts from E_L, 35 mV below threshold: one exponential-Euler step
+  // suffices unless it ends near threshold (then kFineSubsteps sub-steps). That first step for
+  // all the cells at once (gathered, whole vectors: padding lanes repeat the first cell).
+  LeavingBatch& b = leaving_batch_;
+  const int padded = padded_batch_size(count);
+  for (int q = 0; q < padded; ++q) {
+    const int i = leaving_[q < count ? q : 0];
+    b.spike_start[q] = spike_start_ms[i];
+    b.c_at[q] = c_at_spike[i];
+    b.m_at[q] = m_at_spike[i];
+    b.ge[q] = g_ampa_nS[i];
+    b.gi[q] = g_gaba_nS[i];
+  }
+  double ca_a, ca_b, m_a, m_b;  // the triangle maps over the whole spike
+  ca_map_.coefficients(p.spike_duration_ms, &ca_a, &ca_b);
+  m_map_.coefficients(p.spike_duration_ms, &m_a, &m_b);
+  pc_leaving_first_step(p, ca, mt, padded, t_ms, t_end, nS_to_mS_cm2_, ca_a, ca_b, m_a, m_b,
+                        kCrossingMarginMv, b.spike_start.data(), b.c_at.data(), b.m_at.data(),
+                        b.ge.data(), b.gi.data(), b.c.data(), b.m.data(), b.v1.data(), b.c1.data(),
+                        b.m1.data(), b.done.data());
+  for (int q = 0; q < count; ++q) {
     const int i = leaving_[q];
-    const double spike_end = spike_start_ms[i] + p.spike_duration_ms;
-    double ci = ca_map_.from_crossing(c_at_spike[i], p.spike_duration_ms);
-    double mi = m_map_.from_crossing(m_at_spike[i], p.spike_duration_ms);
-    double v = p.e_leak_mV;
-    // The rest of the step starts from E_L, 35 mV below threshold: one exponential-Euler step
-    // suffices unless it ends near threshold (then kFineSubsteps sub-steps).
-    const double rest = t_end - spike_end, skip = spike_end - t_ms;
-    const double ge0 = g_ampa_nS[i] * nS_to_mS_cm2_ * exp_fast(-skip / p.tau_ampa_ms);
-    const double gi0 = g_gaba_nS[i] * nS_to_mS_cm2_ * exp_fast(-skip / p.tau_gaba_ms);
-    {
-      const SynapseStep se = synapse_step_fast(rest, p.tau_ampa_ms);
-      const SynapseStep si = synapse_step_fast(rest, p.tau_gaba_ms);
-      const PcUpdate u = pc_update(p, v, ci, mi, ge0 * se.average, gi0 * si.average, rest);
-      if (u.v < p.v_threshold_mV - kCrossingMarginMv) {
-        const double v_mean = 0.5 * (v + u.v);
-        v_next_[i] = u.v;
-        c_next_[i] = ca.relax(ci, v_mean, rest);
-        m_next_[i] = mt.relax(mi, v_mean, rest);
-        continue;
-      }
+    if (b.done[q] != 0.0) {
+      v_next_[i] = b.v1[q];
+      c_next_[i] = b.c1[q];
+      m_next_[i] = b.m1[q];
+      continue;
     }
+    const double spike_end = b.spike_start[q] + p.spike_duration_ms;
+    const double rest = t_end - spike_end;
+    double ci = b.c[q], mi = b.m[q], v = p.e_leak_mV;
     const double hf = rest / kFineSubsteps;
     const SynapseStep se = synapse_step_fast(hf, p.tau_ampa_ms);
     const SynapseStep si = synapse_step_fast(hf, p.tau_gaba_ms);
-    double ge = ge0 * se.average, gi = gi0 * si.average;
+    double ge = b.ge[q] * se.average, gi = b.gi[q] * si.average;
     bool fired = false;
     for (int s = 0; s < kFineSubsteps && !fired; ++s) {
       const PcUpdate u = pc_update(p, v, ci, mi, ge, gi, hf);

@@ -60,6 +60,8 @@ class TriangleGateMap {
   double a_at(int k) const { return a_[k]; }
   double b_at(int k) const { return b_[k]; }
   double per_ms() const { return per_ms_; }
+  // A(s), B(s) since_ms after the crossing (from_crossing is a x(0) + b).
+  void coefficients(double since_ms, double* a, double* b) const { lookup(since_ms, a, b); }
   // The gate since_ms after the crossing, from its value at the crossing: A(s) x(0) + B(s).
   double from_crossing(double x_at_crossing, double since_ms) const {
     double a, b;
@@ -131,6 +133,11 @@ struct PcReducedLayer {
   std::vector<int> kind_, inside_, leaving_, near_;
   int n_inside_ = 0, n_leaving_ = 0, n_near_ = 0;
   std::vector<double> inside_since_, inside_c_, inside_m_;  // the inside cells gathered
+  // The cells leaving a spike gathered for their first step (pc_leaving_first_step): inputs,
+  // then the gates and conductances at the spike's end and that step's result.
+  struct LeavingBatch {
+    std::vector<double> spike_start, c_at, m_at, ge, gi, c, m, v1, c1, m1, done;
+  } leaving_batch_;
   // Near-threshold cells gathered (structure of arrays) so that their fine sub-steps vectorise.
   struct NearBatch {
     std::vector<double> v, c, m, ge, gi;              // running state
