@@ -171,8 +171,12 @@ struct PcUpdate {
 // computed in single precision (16 cells per AVX-512 vector instead of 8) and added to the
 // double voltage, so that rounding stays relative to the change (~1e-7 of it), far below the
 // scheme's error; cells near threshold are integrated again in double (pc_near_substeps).
+// kFirst: the step's first sub-step, from v_start into v_sub, starting the sums (no copy and
+// clear before it); otherwise v_sub in place.
+template <bool kFirst>
 void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, double fi,
-                     double* __restrict v_sub, double* __restrict v_sum, double* __restrict dv_last,
+                     const double* __restrict v_start, double* __restrict v_sub,
+                     double* __restrict v_sum, double* __restrict dv_last,
                      const double* __restrict c, const double* __restrict m,
                      const double* __restrict ga, const double* __restrict gg) {
   const float g_leak = static_cast<float>(p.g_leak_mS_cm2),
@@ -184,7 +188,7 @@ void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, doubl
               h_per_c = static_cast<float>(hs / p.c_m_uF_cm2), fe_f = static_cast<float>(fe),
               fi_f = static_cast<float>(fi);
   for (int i = 0; i < n; ++i) {
-    const double v = v_sub[i];
+    const double v = kFirst ? v_start[i] : v_sub[i];
     const float vf = static_cast<float>(v), cf = static_cast<float>(c[i]);
     const float g_ca = g_ca_max * cf * cf, g_m = g_m_max * static_cast<float>(m[i]);
     const float ge = static_cast<float>(ga[i]) * fe_f, gi = static_cast<float>(gg[i]) * fi_f;
@@ -192,7 +196,8 @@ void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, doubl
     const float v_inf =
         (leak_drive + g_ca * e_ca + g_m * e_m + ge * e_ampa + gi * e_gaba) / g_total;
     const float dv = (v_inf - vf) * one_minus_exp_neg_f(h_per_c * g_total);
-    v_sum[i] += v + 0.5 * static_cast<double>(dv);  // (v + v1) / 2 of the sub-step
+    const double mean = v + 0.5 * static_cast<double>(dv);  // (v + v1) / 2 of the sub-step
+    v_sum[i] = kFirst ? mean : v_sum[i] + mean;
     dv_last[i] = dv;
     v_sub[i] = v + dv;
   }
@@ -238,13 +243,13 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
   // Taking the voltage from this step (not extrapolated from the last) matters: PF volleys
   // make V jump at the start of a step.
   // Sub-steps outside, cells inside, so that the cell loop vectorises.
-  std::copy(v_mV.begin(), v_mV.end(), v_next_.begin());
-  std::fill(v_sum_.begin(), v_sum_.end(), 0.0);
   for (int s = 0; s < k; ++s) {
-    pc_fast_substep(p, n, hs, nS_to_mS_cm2_ * ampa_sub_.average * sub_decay_ampa_[s],
-                    nS_to_mS_cm2_ * gaba_sub_.average * sub_decay_gaba_[s], v_next_.data(),
-                    v_sum_.data(), dv_last_.data(), c.data(), m.data(), g_ampa_nS.data(),
-                    g_gaba_nS.data());
+    const double fe = nS_to_mS_cm2_ * ampa_sub_.average * sub_decay_ampa_[s],
+                 fi = nS_to_mS_cm2_ * gaba_sub_.average * sub_decay_gaba_[s];
+    (s == 0 ? pc_fast_substep<true> : pc_fast_substep<false>)(p, n, hs, fe, fi, v_mV.data(),
+                                                              v_next_.data(), v_sum_.data(),
+                                                              dv_last_.data(), c.data(), m.data(),
+                                                              g_ampa_nS.data(), g_gaba_nS.data());
   }
   // Both gates relaxed over the whole step at the step's mean voltage (the tables' decay is for
   // one step; they share one grid, so the voltage is located once).
