@@ -116,7 +116,11 @@ int vn_slow_cells(int n, double t_ms, double v_th, double margin,
 // looked up: no per-cell gather) and added to the double voltage, so that rounding stays
 // relative to the change (~1e-7 of it), far below the scheme's error; the cells near threshold
 // are integrated again in double (vn_fine_substeps).
+// kFirst: the step's first sub-step, from v_start, dv_start into v_sub, dv_sub (no copies
+// before it); otherwise v_sub, dv_sub in place.
+template <bool kFirst>
 void vn_fast_substep(const VnParams p, int n, double hs, double fa, double fn, double fg,
+                     const double* __restrict v_start, const double* __restrict dv_start,
                      double* __restrict v_sub, double* __restrict dv_sub,
                      const double* __restrict ga, const double* __restrict gn,
                      const double* __restrict gg) {
@@ -127,9 +131,9 @@ void vn_fast_substep(const VnParams p, int n, double hs, double fa, double fn, d
               fa_f = static_cast<float>(fa), fn_f = static_cast<float>(fn),
               fg_f = static_cast<float>(fg);
   for (int i = 0; i < n; ++i) {
-    const double v = v_sub[i];
+    const double v = kFirst ? v_start[i] : v_sub[i];
     const float vf = static_cast<float>(v);
-    const float v_block = vf + 0.5f * static_cast<float>(dv_sub[i]);
+    const float v_block = vf + 0.5f * static_cast<float>(kFirst ? dv_start[i] : dv_sub[i]);
     // Eq. (9), as nmda_block() in single precision.
     const float block = 1.0f / (1.0f + exp_fast_f(-0.062f * v_block) * (1.2f / 3.57f));
     const float a = static_cast<float>(ga[i]) * fa_f, b = static_cast<float>(gn[i]) * fn_f * block,
@@ -186,12 +190,12 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // the exact sub-step averages of the decaying conductances and the NMDA block at the voltage
   // extrapolated to the middle of the sub-step (predictor from the previous sub-step's slope).
   // Sub-steps outside, cells inside, so that the cell loop vectorises.
-  std::copy(v_mV.begin(), v_mV.end(), v_next_mV_.begin());
-  std::copy(dv_prev_mV_.begin(), dv_prev_mV_.end(), dv_next_mV_.begin());
   double fa = ampa_sub_.average, fn = nmda_sub_.average, fg = gaba_sub_.average;
   for (int s = 0; s < substeps; ++s) {
-    vn_fast_substep(p, n, hs, fa, fn, fg, v_next_mV_.data(), dv_next_mV_.data(), g_ampa_nS.data(),
-                    g_nmda_nS.data(), g_gaba_nS.data());
+    (s == 0 ? vn_fast_substep<true> : vn_fast_substep<false>)(p, n, hs, fa, fn, fg, v_mV.data(),
+                                                              dv_prev_mV_.data(), v_next_mV_.data(),
+                                                              dv_next_mV_.data(), g_ampa_nS.data(),
+                                                              g_nmda_nS.data(), g_gaba_nS.data());
     fa *= ampa_sub_.decay;
     fn *= nmda_sub_.decay;
     fg *= gaba_sub_.decay;
