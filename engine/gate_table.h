@@ -212,9 +212,14 @@ inline void relax_gate_pair(const GatePairView g, int n, double scale, const dou
 
 // Any smooth function of the membrane voltage tabulated the same way (linear interpolation on
 // a uniform grid, clamped to the table's ends), for example the NMDA block of eq. (9).
+struct alignas(16) ValueStep {
+  double value, step;  // at grid point k, and to k + 1
+};
+
 struct VoltageTableView {
   const double* __restrict value;
   double v_min_mV, per_mV, last;
+  const ValueStep* __restrict pairs;  // the same values paired with their steps
   [[gnu::always_inline]] double at(double v_mV) const {
     const double pos = std::min(std::max((v_mV - v_min_mV) * per_mV, 0.0), last);
     const int k = static_cast<int>(pos);
@@ -233,12 +238,55 @@ class VoltageTable {
     value_.resize(intervals + 2);
     for (int k = 0; k <= intervals + 1; ++k)
       value_[k] = f(v_min_mV + std::min(k, intervals) * spacing_mV);
+    pairs_.resize(intervals + 1);
+    for (int k = 0; k <= intervals; ++k) pairs_[k] = {value_[k], value_[k + 1] - value_[k]};
   }
-  VoltageTableView view() const { return {value_.data(), v_min_mV_, per_mV_, last_}; }
+  VoltageTableView view() const {
+    return {value_.data(), v_min_mV_, per_mV_, last_, pairs_.data()};
+  }
 
  private:
   double v_min_mV_ = 0, per_mV_ = 1, last_ = 0;
   std::vector<double> value_;
+  std::vector<ValueStep> pairs_;
 };
+
+// out[i] = t.at(v[i] + 0.5 dv[i]) for cells [0, n): with AVX-512 eight cells per vector, one
+// 16-byte load (value and step) per cell instead of two scattered doubles gathered one lane at
+// a time; the same arithmetic, so the same results.
+inline void voltage_table_at_midpoint(const VoltageTableView t, int n, const double* __restrict v,
+                                      const double* __restrict dv, double* __restrict out) {
+  int i = 0;
+#if defined(__AVX512F__)
+  const __m512d half = _mm512_set1_pd(0.5), vmin = _mm512_set1_pd(t.v_min_mV),
+                per = _mm512_set1_pd(t.per_mV), last = _mm512_set1_pd(t.last),
+                zero = _mm512_setzero_pd();
+  const __m512i even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14),
+                odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
+  for (; i + 8 <= n; i += 8) {
+    const __m512d x = _mm512_fmadd_pd(_mm512_loadu_pd(dv + i), half, _mm512_loadu_pd(v + i));
+    const __m512d pos =
+        _mm512_min_pd(_mm512_max_pd(_mm512_mul_pd(_mm512_sub_pd(x, vmin), per), zero), last);
+    const __m256i k = _mm512_cvttpd_epi32(pos);
+    const __m512d u =
+        _mm512_sub_pd(pos, _mm512_roundscale_pd(pos, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC));
+    alignas(32) int kk[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(kk), k);
+    const double* base = reinterpret_cast<const double*>(t.pairs);
+    auto pair = [&](int j) { return _mm_load_pd(base + 2 * static_cast<std::ptrdiff_t>(kk[j])); };
+    __m512d lo = _mm512_castpd128_pd512(pair(0)), hi = _mm512_castpd128_pd512(pair(4));
+    lo = _mm512_insertf64x2(lo, pair(1), 1);
+    hi = _mm512_insertf64x2(hi, pair(5), 1);
+    lo = _mm512_insertf64x2(lo, pair(2), 2);
+    hi = _mm512_insertf64x2(hi, pair(6), 2);
+    lo = _mm512_insertf64x2(lo, pair(3), 3);
+    hi = _mm512_insertf64x2(hi, pair(7), 3);
+    const __m512d value = _mm512_permutex2var_pd(lo, even, hi),
+                  step = _mm512_permutex2var_pd(lo, odd, hi);
+    _mm512_storeu_pd(out + i, _mm512_fmadd_pd(u, step, value));
+  }
+#endif
+  for (; i < n; ++i) out[i] = t.at(v[i] + 0.5 * dv[i]);
+}
 
 }  // namespace vorbench

@@ -63,8 +63,9 @@ VnLayer::VnLayer(const VnParams& p, int n, double dt)
 
 void VnLayer::FineBatch::resize(int n) {
   cell.resize(n);
-  for (auto* x : {&segment_start, &v, &slope, &ga, &gn, &gg, &fa, &fn, &fg, &da, &dn, &dg, &hf,
-                  &crossed, &sub, &v0, &v1, &v_inf, &rate})
+  for (auto* x :
+       {&segment_start, &v,   &slope, &ga, &gn,    &gg,   &fa,   &fn, &fg, &da, &dn, &dg, &hf,
+        &crossed,       &sub, &v0,    &v1, &v_inf, &rate, &block})
     x->resize(padded_batch_size(n));
 }
 
@@ -157,14 +158,15 @@ void vn_fast_substep(const VnParams p, int n, double hs, double fa, double fn, d
     const double* __restrict fa, const double* __restrict fn, const double* __restrict fg,
     const double* __restrict da, const double* __restrict dn, const double* __restrict dg,
     const double* __restrict hf, double* __restrict crossed, double* __restrict sub,
-    double* __restrict v0, double* __restrict v1, double* __restrict v_inf,
-    double* __restrict rate) {
+    double* __restrict v0, double* __restrict v1, double* __restrict v_inf, double* __restrict rate,
+    double* __restrict block_at) {
   for (int q = 0; q < count; ++q) crossed[q] = 0.0;
   for (int s = 0; s < substeps; ++s) {
+    voltage_table_at_midpoint(block, count, v, slope, block_at);
     for (int q = 0; q < count; ++q) {
       const double vq = v[q];
-      const VnUpdate u = vn_update(p, vq, ga[q] * fa[q], gn[q] * fn[q], gg[q] * fg[q],
-                                   block.at(vq + 0.5 * slope[q]), hf[q]);
+      const VnUpdate u =
+          vn_update(p, vq, ga[q] * fa[q], gn[q] * fn[q], gg[q] * fg[q], block_at[q], hf[q]);
       const bool cross_now = (crossed[q] == 0.0) & (u.v >= p.v_threshold_mV);
       v0[q] = cross_now ? vq : v0[q];
       v1[q] = cross_now ? u.v : v1[q];
@@ -263,7 +265,7 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   vn_fine_substeps(p, block, padded, kFineSubsteps, f.v.data(), f.slope.data(), f.ga.data(),
                    f.gn.data(), f.gg.data(), f.fa.data(), f.fn.data(), f.fg.data(), f.da.data(),
                    f.dn.data(), f.dg.data(), f.hf.data(), f.crossed.data(), f.sub.data(),
-                   f.v0.data(), f.v1.data(), f.v_inf.data(), f.rate.data());
+                   f.v0.data(), f.v1.data(), f.v_inf.data(), f.rate.data(), f.block.data());
   for (int q = 0; q < count; ++q) {
     const int i = f.cell[q];
     const double hf = f.hf[q];

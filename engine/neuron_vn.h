@@ -80,6 +80,7 @@ struct VnLayer {
     std::vector<int> cell;
     std::vector<double> segment_start, v, slope, ga, gn, gg, fa, fn, fg, da, dn, dg, hf;
     std::vector<double> crossed, sub, v0, v1, v_inf, rate;  // the first crossing's sub-step
+    std::vector<double> block;                              // NMDA block of the sub-step
     void resize(int n);
   } fine_;
 };
