@@ -82,7 +82,15 @@ void PfPcPlasticity::advance_traces(double t_ms) {
 }
 
 void PfPcPlasticity::on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool learn) {
-  advance_traces(t_ms);
+  if (t_ms < trace_t_ms_) throw std::logic_error("PF-PC traces cannot go back in time");
+  // The traces are kept at trace_t_ms_ (every reader advances them from there), so a spike at
+  // t adds e^{-rate (t - trace_t)} rather than 1 after decaying all 2000 x 6 of them to t (that
+  // was ~3% of the network's time). The factor grows as e^{(t - trace_t) / tau}: the traces are
+  // brought forward once the frame is kMaxFrameTaus old, far from any overflow.
+  if (t_ms - trace_t_ms_ > kMaxFrameTaus * tau_ms_) advance_traces(t_ms);
+  const double dt = t_ms - trace_t_ms_;
+  std::complex<double> add[kModes];
+  for (int m = 0; m < kModes; ++m) add[m] = dt == 0 ? 1.0 : std::exp(-rate_[m] * dt);
   for (int j : pfs) {
     if (learn) {
       for (int i = 0; i < n_pc_; ++i) {
@@ -90,7 +98,10 @@ void PfPcPlasticity::on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool
         w = std::min(params_.w_max_nS, w + params_.beta_nS);
       }
     }
-    for (int m = 0; m < kModes; ++m) trace_re_[static_cast<size_t>(m) * n_pf_ + j] += 1.0;
+    for (int m = 0; m < kModes; ++m) {
+      trace_re_[static_cast<size_t>(m) * n_pf_ + j] += add[m].real();
+      trace_im_[static_cast<size_t>(m) * n_pf_ + j] += add[m].imag();
+    }
   }
 }
 

@@ -63,6 +63,7 @@ class PfPcPlasticity {
 
  private:
   static constexpr int kModes = 6;
+  static constexpr double kMaxFrameTaus = 10.0;  // trace frame's age bound, in tau (e^10 ~ 2e4)
   void advance_traces(double t_ms);
   void trace_vector(double t_ms, std::vector<double>* out) const;
 
@@ -72,7 +73,8 @@ class PfPcPlasticity {
   std::complex<double> coeff_[kModes];  // F a_m / 1024
   std::complex<double> rate_[kModes];   // (-1 + 2mi) / tau, 1/ms
   std::vector<double> w_;               // [pc][pf]
-  // Trace state per mode at trace_t_ms_: real and imaginary parts, [mode][pf].
+  // Trace state per mode at trace_t_ms_ (spikes after it enter scaled back to it): real and
+  // imaginary parts, [mode][pf].
   std::vector<double> trace_re_, trace_im_;
   double trace_t_ms_ = 0.0;
   std::vector<double> scratch_;
