@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <stdexcept>
 
+#include "engine/compact.h"
 #include "engine/fast_math.h"
 #include "engine/param_registry.h"
 
@@ -127,8 +129,8 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
     }
     stencil_g_nS_.resize(n);
   }
-  in_spike_.reserve(n);
-  slow_.resize(n);
+  in_spike_.resize(n + kCompactSlack);
+  slow_.resize(n + kCompactSlack);
   slow_flag_.resize(n);
 }
 
@@ -145,6 +147,30 @@ inline IoUpdate io_update(const IoParams& p, double v, double ga, double gg, dou
   const double v_inf = drive / g_total;
   const double rate = g_total * (1.0 / p.c_pF);  // the inverse is loop-invariant: no division
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
+}
+
+// One fast-path sub-step of every cell (vectorised: raw restrict pointers, parameters by
+// value). The change is computed in single precision (16 cells per AVX-512 vector) and added to
+// the double voltage, so that rounding stays relative to the change (~1e-7 of it); cells near
+// threshold are integrated again in double (IoLayer::fine_step).
+void io_free_substep(const IoParams p, int n, double hs, double fa, double fg,
+                     const double* __restrict v_from, double* __restrict v_to,
+                     const double* __restrict ga, const double* __restrict gg,
+                     const double* __restrict g_gap, const double* __restrict gap_drive) {
+  const float g_leak = static_cast<float>(p.g_leak_nS),
+              leak_drive = static_cast<float>(p.g_leak_nS * p.e_leak_mV),
+              e_ampa = static_cast<float>(p.e_ampa_mV), e_gaba = static_cast<float>(p.e_gaba_mV),
+              h_per_c = static_cast<float>(hs / p.c_pF), fa_f = static_cast<float>(fa),
+              fg_f = static_cast<float>(fg);
+  for (int i = 0; i < n; ++i) {
+    const double v = v_from[i];
+    const float a = static_cast<float>(ga[i]) * fa_f, g = static_cast<float>(gg[i]) * fg_f;
+    const float gj = static_cast<float>(g_gap[i]);
+    const float g_total = g_leak + a + g + gj;
+    const float v_inf =
+        (leak_drive + a * e_ampa + g * e_gaba + static_cast<float>(gap_drive[i])) / g_total;
+    v_to[i] = v + (v_inf - static_cast<float>(v)) * one_minus_exp_neg_f(h_per_c * g_total);
+  }
 }
 
 // Eq. (11) as a conductance: the current into a cell at v from a neighbour at v_other is
@@ -207,6 +233,15 @@ void add_junction_distance(int n, int o, const double* __restrict w_nS, const do
   }
 }
 
+// Cells inside or leaving a triangular spike in this step (flag as scratch): vectorised flags,
+// then the compaction (no branch per cell).
+int spiking_cells(int n, double t_ms, double spike_duration_ms,
+                  const double* __restrict spike_start, int* __restrict flag,
+                  int* __restrict cells) {
+  for (int i = 0; i < n; ++i) flag[i] = spike_start[i] + spike_duration_ms > t_ms;
+  return compact_flagged(n, flag, 1, cells);
+}
+
 // Cells for the slow path: inside or leaving a triangular spike (it ends after t_ms), or whose
 // voltage may cross threshold in this step (it ends above threshold, or ends within the margin
 // of it on the way down). Branch-free compaction.
@@ -220,12 +255,7 @@ int io_slow_cells(int n, double t_ms, double spike_duration_ms, double v_th, dou
     const bool may_cross = v_end[i] >= v_th || (v_hi >= v_th - margin && v_end[i] < v_last[i]);
     flag[i] = in_spike | may_cross;
   }
-  int count = 0;
-  for (int i = 0; i < n; ++i) {
-    slow[count] = i;
-    count += flag[i];
-  }
-  return count;
+  return compact_flagged(n, flag, 1, slow);
 }
 }  // namespace
 
@@ -257,11 +287,8 @@ void IoLayer::free_substep_all(int s, const double* v_from, double* v_to) {
   const double hs = dt_ms / substeps_;
   const double fa = ampa_sub_.average * sub_decay_ampa_[s],
                fg = gaba_sub_.average * sub_decay_gaba_[s];
-  for (int i = 0; i < n; ++i) {
-    v_to[i] = io_update(p, v_from[i], g_ampa_nS[i] * fa, g_gaba_nS[i] * fg, g_gap_nS_[i],
-                        gap_drive_[i], hs)
-                  .v;
-  }
+  io_free_substep(p, n, hs, fa, fg, v_from, v_to, g_ampa_nS.data(), g_gaba_nS.data(),
+                  g_gap_nS_.data(), gap_drive_.data());
 }
 
 void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* spike_times_ms) {
@@ -281,19 +308,19 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // With several sub-steps: a predictor with the junctions at the start-of-step voltages, then
   // a corrector sub-step by sub-step at the mean voltages of the parabola through the
   // predicted points.
-  in_spike_.clear();
-  for (int i = 0; i < n; ++i)
-    if (spike_start_ms[i] + p.spike_duration_ms > t_ms) in_spike_.push_back(i);
+  const std::span<const int> in_spike(
+      in_spike_.data(), spiking_cells(n, t_ms, p.spike_duration_ms, spike_start_ms.data(),
+                                      slow_flag_.data(), in_spike_.data()));
   std::copy(v_mV.begin(), v_mV.end(), v_corr_.begin());
   if (k == 1) {
     for (int i = 0; i < n; ++i) v_avg_[i] = pts[i] + 0.5 * dv_last_[i];
-    for (int i : in_spike_) v_avg_[i] = substep_average_mV(i, 0, t_ms);
+    for (int i : in_spike) v_avg_[i] = substep_average_mV(i, 0, t_ms);
     accumulate_coupling(v_avg_.data());
     free_substep_all(0, v_corr_.data(), v_corr_.data() + n);
   } else {
     accumulate_coupling(pts);
     for (int s = 0; s < k; ++s) free_substep_all(s, pts + s * n, pts + (s + 1) * n);
-    for (int i : in_spike_) {
+    for (int i : in_spike) {
       for (int s = 1; s <= k; ++s) {
         const double since = t_ms + s * hs - spike_start_ms[i];
         pts[s * n + i] = since <= p.spike_duration_ms ? triangle_.voltage_mV(since) : p.e_leak_mV;
@@ -301,7 +328,7 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
     }
     for (int s = 0; s < k; ++s) {
       parabola_averages(n, k, s, pts, v_avg_.data());
-      for (int i : in_spike_) v_avg_[i] = substep_average_mV(i, s, t_ms);
+      for (int i : in_spike) v_avg_[i] = substep_average_mV(i, s, t_ms);
       accumulate_coupling(v_avg_.data());
       free_substep_all(s, v_corr_.data() + s * n, v_corr_.data() + (s + 1) * n);
     }
@@ -356,7 +383,7 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // The next step's predictor: this step's change, none across a spike (the triangle's
   // voltage is known exactly there).
   for (int i = 0; i < n; ++i) dv_last_[i] = v_mV[i] - pts[i];
-  for (int i : in_spike_) dv_last_[i] = 0.0;
+  for (int i : in_spike) dv_last_[i] = 0.0;
   for (const auto& sp : step_spikes_) dv_last_[sp.first] = 0.0;
   for (int i = 0; i < n; ++i) {
     g_ampa_nS[i] *= ampa_.decay;

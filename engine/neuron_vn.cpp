@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/compact.h"
 #include "engine/fast_math.h"
 #include "engine/param_registry.h"
 
@@ -48,7 +49,7 @@ VnLayer::VnLayer(const VnParams& p, int n, double dt)
       v_next_mV_(n),
       dv_prev_mV_(n, 0.0),
       dv_next_mV_(n),
-      slow_(n),
+      slow_(n + kCompactSlack),
       slow_flag_(n) {
   fine_.resize(n);
   params.validate();
@@ -62,9 +63,10 @@ VnLayer::VnLayer(const VnParams& p, int n, double dt)
 
 void VnLayer::FineBatch::resize(int n) {
   cell.resize(n);
-  for (auto* x : {&segment_start, &v, &slope, &ga, &gn, &gg, &fa, &fn, &fg, &da, &dn, &dg, &hf,
-                  &crossed, &sub, &v0, &v1, &v_inf, &rate})
-    x->resize(n);
+  for (auto* x :
+       {&segment_start, &v,   &slope, &ga, &gn,    &gg,   &fa,   &fn, &fg, &da, &dn, &dg, &hf,
+        &crossed,       &sub, &v0,    &v1, &v_inf, &rate, &block})
+    x->resize(padded_batch_size(n));
 }
 
 void VnLayer::set_substeps(int count) {
@@ -105,27 +107,43 @@ int vn_slow_cells(int n, double t_ms, double v_th, double margin,
     const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
     flag[i] = refractory | may_cross;
   }
-  int count = 0;
-  for (int i = 0; i < n; ++i) {
-    slow[count] = i;
-    count += flag[i];
-  }
-  return count;
+  return compact_flagged(n, flag, 1, slow);
 }
 
 // One fast-path sub-step of every cell (the loop that must vectorise: raw restrict pointers and
 // the parameters by value): the NMDA block at the voltage extrapolated to the middle of the
-// sub-step from the previous sub-step's change dv.
-void vn_fast_substep(const VnParams p, const VoltageTableView block, int n, double hs, double fa,
-                     double fn, double fg, double* __restrict v_sub, double* __restrict dv_sub,
+// sub-step from the previous sub-step's change dv. The step's change is computed in single
+// precision (16 cells per AVX-512 vector instead of 8, and the NMDA block computed rather than
+// looked up: no per-cell gather) and added to the double voltage, so that rounding stays
+// relative to the change (~1e-7 of it), far below the scheme's error; the cells near threshold
+// are integrated again in double (vn_fine_substeps).
+// kFirst: the step's first sub-step, from v_start, dv_start into v_sub, dv_sub (no copies
+// before it); otherwise v_sub, dv_sub in place.
+template <bool kFirst>
+void vn_fast_substep(const VnParams p, int n, double hs, double fa, double fn, double fg,
+                     const double* __restrict v_start, const double* __restrict dv_start,
+                     double* __restrict v_sub, double* __restrict dv_sub,
                      const double* __restrict ga, const double* __restrict gn,
                      const double* __restrict gg) {
+  const float g_leak = static_cast<float>(p.g_leak_nS),
+              leak_drive = static_cast<float>(p.g_leak_nS * p.e_leak_mV),
+              e_ampa = static_cast<float>(p.e_ampa_mV), e_nmda = static_cast<float>(p.e_nmda_mV),
+              e_gaba = static_cast<float>(p.e_gaba_mV), h_per_c = static_cast<float>(hs / p.c_pF),
+              fa_f = static_cast<float>(fa), fn_f = static_cast<float>(fn),
+              fg_f = static_cast<float>(fg);
   for (int i = 0; i < n; ++i) {
-    const double v = v_sub[i];
-    const double v_block = v + 0.5 * dv_sub[i];
-    const double v1 = vn_update(p, v, ga[i] * fa, gn[i] * fn, gg[i] * fg, block.at(v_block), hs).v;
-    dv_sub[i] = v1 - v;
-    v_sub[i] = v1;
+    const double v = kFirst ? v_start[i] : v_sub[i];
+    const float vf = static_cast<float>(v);
+    const float v_block = vf + 0.5f * static_cast<float>(kFirst ? dv_start[i] : dv_sub[i]);
+    // Eq. (9), as nmda_block() in single precision.
+    const float block = 1.0f / (1.0f + exp_fast_f(-0.062f * v_block) * (1.2f / 3.57f));
+    const float a = static_cast<float>(ga[i]) * fa_f, b = static_cast<float>(gn[i]) * fn_f * block,
+                g = static_cast<float>(gg[i]) * fg_f;
+    const float g_total = g_leak + a + b + g;
+    const float v_inf = (leak_drive + a * e_ampa + b * e_nmda + g * e_gaba) / g_total;
+    const float dv = (v_inf - vf) * one_minus_exp_neg_f(h_per_c * g_total);
+    dv_sub[i] = dv;
+    v_sub[i] = v + dv;
   }
 }
 
@@ -140,14 +158,15 @@ void vn_fast_substep(const VnParams p, const VoltageTableView block, int n, doub
     const double* __restrict fa, const double* __restrict fn, const double* __restrict fg,
     const double* __restrict da, const double* __restrict dn, const double* __restrict dg,
     const double* __restrict hf, double* __restrict crossed, double* __restrict sub,
-    double* __restrict v0, double* __restrict v1, double* __restrict v_inf,
-    double* __restrict rate) {
+    double* __restrict v0, double* __restrict v1, double* __restrict v_inf, double* __restrict rate,
+    double* __restrict block_at) {
   for (int q = 0; q < count; ++q) crossed[q] = 0.0;
   for (int s = 0; s < substeps; ++s) {
+    voltage_table_at_midpoint(block, count, v, slope, block_at);
     for (int q = 0; q < count; ++q) {
       const double vq = v[q];
-      const VnUpdate u = vn_update(p, vq, ga[q] * fa[q], gn[q] * fn[q], gg[q] * fg[q],
-                                   block.at(vq + 0.5 * slope[q]), hf[q]);
+      const VnUpdate u =
+          vn_update(p, vq, ga[q] * fa[q], gn[q] * fn[q], gg[q] * fg[q], block_at[q], hf[q]);
       const bool cross_now = (crossed[q] == 0.0) & (u.v >= p.v_threshold_mV);
       v0[q] = cross_now ? vq : v0[q];
       v1[q] = cross_now ? u.v : v1[q];
@@ -173,12 +192,12 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // the exact sub-step averages of the decaying conductances and the NMDA block at the voltage
   // extrapolated to the middle of the sub-step (predictor from the previous sub-step's slope).
   // Sub-steps outside, cells inside, so that the cell loop vectorises.
-  std::copy(v_mV.begin(), v_mV.end(), v_next_mV_.begin());
-  std::copy(dv_prev_mV_.begin(), dv_prev_mV_.end(), dv_next_mV_.begin());
   double fa = ampa_sub_.average, fn = nmda_sub_.average, fg = gaba_sub_.average;
   for (int s = 0; s < substeps; ++s) {
-    vn_fast_substep(p, nmda_block_table_.view(), n, hs, fa, fn, fg, v_next_mV_.data(),
-                    dv_next_mV_.data(), g_ampa_nS.data(), g_nmda_nS.data(), g_gaba_nS.data());
+    (s == 0 ? vn_fast_substep<true> : vn_fast_substep<false>)(p, n, hs, fa, fn, fg, v_mV.data(),
+                                                              dv_prev_mV_.data(), v_next_mV_.data(),
+                                                              dv_next_mV_.data(), g_ampa_nS.data(),
+                                                              g_nmda_nS.data(), g_gaba_nS.data());
     fa *= ampa_sub_.decay;
     fn *= nmda_sub_.decay;
     fg *= gaba_sub_.decay;
@@ -236,10 +255,17 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
     f.hf[count] = hf;
     ++count;
   }
-  vn_fine_substeps(p, block, count, kFineSubsteps, f.v.data(), f.slope.data(), f.ga.data(),
+  // Padding lanes repeat the first cell (results unread): whole vectors, no scalar remainder.
+  const int padded = padded_batch_size(count);
+  for (int q = count; q < padded; ++q) {
+    for (auto* x :
+         {&f.v, &f.slope, &f.ga, &f.gn, &f.gg, &f.fa, &f.fn, &f.fg, &f.da, &f.dn, &f.dg, &f.hf})
+      (*x)[q] = (*x)[0];
+  }
+  vn_fine_substeps(p, block, padded, kFineSubsteps, f.v.data(), f.slope.data(), f.ga.data(),
                    f.gn.data(), f.gg.data(), f.fa.data(), f.fn.data(), f.fg.data(), f.da.data(),
                    f.dn.data(), f.dg.data(), f.hf.data(), f.crossed.data(), f.sub.data(),
-                   f.v0.data(), f.v1.data(), f.v_inf.data(), f.rate.data());
+                   f.v0.data(), f.v1.data(), f.v_inf.data(), f.rate.data(), f.block.data());
   for (int q = 0; q < count; ++q) {
     const int i = f.cell[q];
     const double hf = f.hf[q];
