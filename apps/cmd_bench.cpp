@@ -22,7 +22,7 @@ struct BenchOptions {
   std::uint64_t seed = 1;
   bool sim = false;
   double dt_ms = 0.0;  // 0: the network's default
-  int repeat = 3;
+  int repeat = 5;
 };
 
 struct BenchPass {
