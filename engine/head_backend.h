@@ -66,6 +66,8 @@ struct CameraFrame {
   std::vector<std::uint8_t> rgb;
 };
 
+class StateFields;  // engine/state_fields.h
+
 class HeadBackend {
  public:
   virtual ~HeadBackend() = default;
@@ -89,6 +91,11 @@ class HeadBackend {
 
   // Optional cameras. Returns false when this backend has no such camera.
   virtual bool capture(Camera /*camera*/, CameraFrame* /*frame*/) { return false; }
+
+  // Optional: the backend's dynamic state (its clock, the eyes) as fields of a run's state file
+  // (engine/state_fields.h, engine/state_io.h), so that a loaded run continues bit for bit. A
+  // backend that lists none starts its head afresh (start()) in a loaded run.
+  virtual void state_fields(StateFields* /*out*/) {}
 };
 
 }  // namespace vorbench

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "engine/state_fields.h"
+
 namespace vorbench {
 namespace {
 
@@ -54,5 +56,13 @@ HeadState KinematicBackend::step(const EyeVelocityCommand& command, double dt_s)
 }
 
 void KinematicBackend::stop() { tilt_vel_deg_s_ = version_vel_deg_s_ = 0.0; }
+
+void KinematicBackend::state_fields(StateFields* out) {
+  out->value("t_s", &t_s_);
+  out->value("tilt_deg", &tilt_deg_);
+  out->value("version_deg", &version_deg_);
+  out->value("tilt_vel_deg_s", &tilt_vel_deg_s_);
+  out->value("version_vel_deg_s", &version_vel_deg_s_);
+}
 
 }  // namespace vorbench

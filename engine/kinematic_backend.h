@@ -23,6 +23,7 @@ class KinematicBackend final : public HeadBackend {
   HeadState start(const HeadMotion& motion) override;
   HeadState step(const EyeVelocityCommand& command, double dt_s) override;
   void stop() override;
+  void state_fields(StateFields* out) override;  // clock and eyes (not the motion: the run's own)
 
  private:
   HeadState state_at(double t_s) const;

@@ -63,4 +63,16 @@ void MfEncoder::spikes(double h, double dt_ms, std::vector<int>* fibres) {
     if (rng.uniform() < spike_probability_[j]) fibres->push_back(j);
 }
 
+void MfEncoder::state_fields(StateFields* out) {
+  out->value("rng", &rng);
+  // Bernoulli trains have no phases; a state from such a run leaves a regular run its own.
+  out->add(
+      "phase", [this] { return StateFields::bytes_of(phase_); },
+      [this](std::string_view b) {
+        if (b.size() == phase_.size() * sizeof(double) && !b.empty())
+          std::memcpy(phase_.data(), b.data(), b.size());
+      });
+  cached_velocity_deg_s_ = std::nan("");  // recomputed from this run's parameters
+}
+
 }  // namespace vorbench

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/rng.h"
+#include "engine/state_fields.h"
 
 namespace vorbench {
 
@@ -38,6 +39,9 @@ struct MfEncoder {
   double rate_hz(int fibre, double head_velocity_deg_s) const;
   // Fibres spiking in a step of dt_ms with the given head velocity.
   void spikes(double head_velocity_deg_s, double dt_ms, std::vector<int>* fibres);
+  // The generator and the regular trains' phases, for a run's state file (engine/state_io.h).
+  // The spike probabilities cached for a velocity follow from the parameters and are recomputed.
+  void state_fields(StateFields* out);
 
   MfParams params;
   Rng rng;

@@ -2,7 +2,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
+#include <utility>
 
 #include "common/atomic_file.h"
 #include "common/number_format.h"
@@ -121,7 +123,8 @@ std::vector<GapJunction> io_gap_junctions(int cells, double w_nS) {
 }
 
 Network::Network(const NetworkParams& params, std::uint64_t seed)
-    : params_((params.validate(), params)),
+    : seed_(seed),
+      params_((params.validate(), params)),
       gc_(params.gc),
       mf_(params.mf, Rng::stream(seed, 1)),
       teacher_(params.cells_per_group, Rng::stream(seed, 2)),
@@ -134,7 +137,11 @@ Network::Network(const NetworkParams& params, std::uint64_t seed)
   teaching_every_ = std::llround(params_.teaching_step_ms / params_.dt_ms);
   if (pc_->conductances(SynapseKind::kAmpa) == nullptr)
     throw std::logic_error("the PC model " + pc_model_name(params_) + " has no AMPA synapses");
-  Rng heterogeneity = Rng::stream(seed, 3);
+  draw_pf_gains();
+}
+
+void Network::draw_pf_gains() {
+  Rng heterogeneity = Rng::stream(seed_, 3);
   const Calibration& cal = params_.calibration;
   pf_gain_per_pc_.resize(pc_->size());
   for (double& g : pf_gain_per_pc_)
@@ -280,6 +287,51 @@ void Network::write_weight_snapshots(const std::string& pfpc_path,
   const std::vector<double> w = mfvn_.weights();
   std::vector<float> mfvn(w.begin(), w.end());
   write_npy_atomically(mfvn_path, mfvn.data(), mfvn_.n_mf(), mfvn_.n_vn());
+}
+
+void Network::state_sections(std::vector<StateSection>* out) {
+  StateSection net{"network", {}};
+  StateFields& f = net.fields;
+  f.add(
+      "seed", [this] { return std::string(reinterpret_cast<const char*>(&seed_), sizeof seed_); },
+      [this](std::string_view b) {
+        StateFields::require_bytes(b.size(), sizeof seed_);
+        std::memcpy(&seed_, b.data(), sizeof seed_);
+        draw_pf_gains();
+      });
+  f.value("step_index", &step_index_);
+  f.value("head_velocity_deg_s", &head_velocity_deg_s_);
+  f.value("eps_agonist", &eps_ag_);
+  f.value("eps_antagonist", &eps_ant_);
+  // Spikes of the last step, delivered at the start of the next one.
+  f.sequence("pc_spikes", &pc_spikes_);
+  f.sequence("pc_spike_times_ms", &pc_times_);
+  f.sequence("io_spikes", &io_spikes_);
+  f.sequence("io_spike_times_ms", &io_times_);
+  f.sequence("vn_spikes", &vn_spikes_);
+  f.sequence("vn_spike_times_ms", &vn_times_);
+  out->push_back(std::move(net));
+  StateSection mf{"mf_encoder", {}};
+  mf_.state_fields(&mf.fields);
+  out->push_back(std::move(mf));
+  StateSection teacher{"teacher", {}};
+  teacher.fields.value("rng", &teacher_.rng);
+  out->push_back(std::move(teacher));
+  StateSection pc{"pc", {}};
+  pc_->state_fields(&pc.fields);
+  out->push_back(std::move(pc));
+  StateSection io{"io", {}};
+  io_.state_fields(&io.fields);
+  out->push_back(std::move(io));
+  StateSection vn{"vn", {}};
+  vn_.state_fields(&vn.fields);
+  out->push_back(std::move(vn));
+  StateSection pfpc{"pfpc", {}};
+  pfpc_.state_fields(&pfpc.fields);
+  out->push_back(std::move(pfpc));
+  StateSection mfvn{"mfvn", {}};
+  mfvn_.state_fields(&mfvn.fields);
+  out->push_back(std::move(mfvn));
 }
 
 }  // namespace vorbench

@@ -29,6 +29,7 @@
 #include "engine/neuron_pc_full.h"
 #include "engine/neuron_pc_reduced.h"
 #include "engine/neuron_vn.h"
+#include "engine/state_fields.h"
 #include "engine/stdp_mfvn.h"
 #include "engine/stdp_pfpc.h"
 
@@ -143,9 +144,19 @@ class Network {
   // MF-VN as 100 x 200 (MF x VN).
   void write_weight_snapshots(const std::string& pfpc_path, const std::string& mfvn_path) const;
 
+  // The network's complete dynamic state as named sections (engine/state_io.h writes and reads
+  // them): time, inputs and spikes awaiting delivery, every layer, both rules, the input
+  // generators' random streams. The fields point into this network: use them at once.
+  // Restoring "network" also takes the seed of the network that was saved and draws the PF gains
+  // (a fixed-but-drawn part) from it with this network's calibration constants.
+  void state_sections(std::vector<StateSection>* out);
+
  private:
   void step();
   void busy_wait_us(double us) const;
+  void draw_pf_gains();  // pf_gain_per_pc_ from seed_ and the calibration
+
+  std::uint64_t seed_;
 
   NetworkParams params_;
   GcStateGenerator gc_;

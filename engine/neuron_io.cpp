@@ -473,4 +473,12 @@ void IoLayer::fine_step(int i, double t_ms) {
   v_mV[i] = v;
 }
 
+void IoLayer::state_fields(StateFields* out) {
+  out->fixed("v_mV", &v_mV);
+  out->fixed("g_ampa_nS", &g_ampa_nS);
+  out->fixed("g_gaba_nS", &g_gaba_nS);
+  out->fixed("spike_start_ms", &spike_start_ms);
+  out->fixed("dv_last_mV", &dv_last_);  // the coupling predictor
+}
+
 }  // namespace vorbench

@@ -58,6 +58,7 @@ struct IoLayer final : NeuronLayer {
   void set_substeps(
       int count) override;  // fast-path sub-steps per step (default from kMaxSubstepMs)
   int substep_count() const override { return substeps_; }
+  void state_fields(StateFields* out) override;
 
   // Fast-path sub-step bound: one sub-step at dt 0.25 ms. Against the RK4 reference
   // (tests/engine/neuron_reference_test) this gives 0.024 / 0.043 ms (pair / four cells); the

@@ -8,6 +8,8 @@
 
 #include <vector>
 
+#include "engine/state_fields.h"
+
 namespace vorbench {
 
 // The conductances synapses add to, by receptor.
@@ -28,6 +30,9 @@ class NeuronLayer {
   // Internal sub-steps per step (each model's default follows from its sub-step bound).
   virtual void set_substeps(int count) = 0;
   virtual int substep_count() const = 0;
+  // The per-cell arrays that carry the layer from one step to the next (what a step reads before
+  // it writes it), for saving and restoring a run's state (engine/state_io.h).
+  virtual void state_fields(StateFields* out) = 0;
 
  protected:
   // conductances() of a model with these arrays (nullptr for a receptor it does not have).

@@ -193,4 +193,14 @@ void PcFullLayer::step(double t_ms, std::vector<int>* spiking,
   decay_conductances(g_gaba_nS, gaba_.step);
 }
 
+void PcFullLayer::state_fields(StateFields* out) {
+  out->fixed("v_mV", &v_mV);
+  out->fixed("n", &n);
+  out->fixed("h", &h);
+  out->fixed("c", &c);
+  out->fixed("m", &m);
+  out->fixed("g_ampa_nS", &g_ampa_nS);
+  out->fixed("g_gaba_nS", &g_gaba_nS);
+}
+
 }  // namespace vorbench

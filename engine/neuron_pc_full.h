@@ -109,6 +109,7 @@ struct PcFullLayer final : NeuronLayer {
   }
   int substeps() const { return substeps_; }
   int substep_count() const override { return substeps_; }
+  void state_fields(StateFields* out) override;
   void set_substeps(
       int count) override;  // internal sub-steps per step (default from kMaxSubstepMs)
 

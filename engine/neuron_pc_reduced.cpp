@@ -572,4 +572,16 @@ void PcReducedLayer::near_threshold(double t_ms, std::vector<int>* spiking,
   }
 }
 
+void PcReducedLayer::state_fields(StateFields* out) {
+  out->fixed("v_mV", &v_mV);
+  out->fixed("c", &c);
+  out->fixed("m", &m);
+  out->fixed("g_ampa_nS", &g_ampa_nS);
+  out->fixed("g_gaba_nS", &g_gaba_nS);
+  out->fixed("spike_start_ms", &spike_start_ms);
+  out->fixed("c_at_spike", &c_at_spike);
+  out->fixed("m_at_spike", &m_at_spike);
+  out->fixed("dv_last_mV", &dv_last_);  // the last sub-step's voltage change (predictor)
+}
+
 }  // namespace vorbench

@@ -99,6 +99,7 @@ struct PcReducedLayer final : NeuronLayer {
   void set_substeps(
       int count) override;  // fast-path sub-steps per step (default from kMaxSubstepMs)
   int substep_count() const override { return substeps_; }
+  void state_fields(StateFields* out) override;
 
   static constexpr double kMaxSubstepMs = 0.125;    // fast-path membrane sub-step bound
   static constexpr int kFineSubsteps = 4;           // sub-steps of a step near threshold

@@ -307,4 +307,15 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   }
 }
 
+void VnLayer::state_fields(StateFields* out) {
+  out->fixed("v_mV", &v_mV);
+  out->fixed("g_ampa_nS", &g_ampa_nS);
+  out->fixed("g_nmda_nS", &g_nmda_nS);
+  out->fixed("g_gaba_nS", &g_gaba_nS);
+  out->fixed("refractory_until_ms", &refractory_until_ms);
+  // The voltage-change predictors: this step's and the previous one's (the fine path reads it).
+  out->fixed("dv_prev_mV", &dv_prev_mV_);
+  out->fixed("dv_next_mV", &dv_next_mV_);
+}
+
 }  // namespace vorbench

@@ -61,6 +61,7 @@ struct VnLayer final : NeuronLayer {
   void set_substeps(
       int count) override;  // fast-path sub-steps per step (default from kMaxSubstepMs)
   int substep_count() const override { return substeps; }
+  void state_fields(StateFields* out) override;
 
   // Scheme constants (measured against the RK4 reference, tests/engine/neuron_reference_test).
   static constexpr double kMaxSubstepMs = 0.125;    // fast-path sub-step bound

@@ -110,4 +110,16 @@ double MfVnPlasticity::mean_weight() const {
   return sum / static_cast<double>(w_.size());
 }
 
+void MfVnTraces::state_fields(const std::string& prefix, StateFields* out) {
+  out->fixed(prefix + "real", &real_);
+  out->fixed(prefix + "re", &re_);
+  out->fixed(prefix + "im", &im_);
+}
+
+void MfVnPlasticity::state_fields(StateFields* out) {
+  out->fixed("w_nS", &w_);
+  mf_trace_.state_fields("mf_trace_", out);
+  pc_trace_.state_fields("pc_trace_", out);
+}
+
 }  // namespace vorbench

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/state_fields.h"
+
 namespace vorbench {
 
 class ParamRegistry;
@@ -43,6 +45,8 @@ class MfVnTraces {
     re_[index] += 1.0;
   }
   double value(int index) const { return 0.5 * (real_[index] + re_[index]); }
+  // The traces (not the decay factors cached for a dt: they follow from sigma).
+  void state_fields(const std::string& prefix, StateFields* out);
 
  private:
   double sigma_ms_;
@@ -69,6 +73,8 @@ class MfVnPlasticity {
   int n_vn() const { return n_vn_; }
   std::vector<double> weights() const;  // row per MF: [mf][vn]
   double mean_weight() const;
+  // Weights and traces, for a run's state file (engine/state_io.h).
+  void state_fields(StateFields* out);
 
  private:
   MfVnRuleParams params_;

@@ -145,4 +145,12 @@ double PfPcPlasticity::mean_weight() const {
   return std::accumulate(w_.begin(), w_.end(), 0.0) / static_cast<double>(w_.size());
 }
 
+void PfPcPlasticity::state_fields(StateFields* out) {
+  out->fixed("w_nS", &w_);
+  out->fixed("trace_re", &trace_re_);
+  out->fixed("trace_im", &trace_im_);
+  out->value("frame_t_ms", &frame_t_ms_);
+  out->value("trace_t_ms", &trace_t_ms_);
+}
+
 }  // namespace vorbench

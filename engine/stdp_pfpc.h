@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/state_fields.h"
+
 namespace vorbench {
 
 class ParamRegistry;
@@ -67,6 +69,8 @@ class PfPcPlasticity {
   double mean_weight() const;
 
   const PfPcRuleParams& params() const { return params_; }
+  // Weights and eligibility traces, for a run's state file (engine/state_io.h).
+  void state_fields(StateFields* out);
 
  private:
   static constexpr int kModes = 6;

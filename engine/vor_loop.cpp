@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <stdexcept>
 
@@ -222,7 +223,7 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
 void VorLoop::run_realtime(long long end, TrialTrace* tr) {
   const SupervisorParams& sp = config_.supervisor;
   double last_wall = clock_->now_s();
-  if (wall_start_s_ < 0) wall_start_s_ = last_wall;
+  if (wall_start_s_ < 0) wall_start_s_ = last_wall - static_cast<double>(robot_step_) * step_s_;
   int last_level = 1;
   double last_sample_wall = last_wall;
   long long last_sample_step = net_step_;
@@ -300,6 +301,80 @@ TrialSummary VorLoop::run_trial(TrialTrace* trace) {
   s.mean_mfvn_nS = network_.mfvn().mean_weight();
   s.wall_s = (realtime_ ? clock_->now_s() : wall_now_s()) - wall0;
   return s;
+}
+
+std::vector<StateSection> VorLoop::state_sections(bool with_backend) {
+  std::vector<StateSection> sections;
+  StateSection loop{"loop", {}};
+  StateFields& f = loop.fields;
+  f.value("net_step", &net_step_);
+  f.value("robot_step", &robot_step_);
+  f.value("trials_done", &trials_done_);
+  f.value("last_eye_deg_s", &last_eye_deg_s_);
+  f.sequence("commands", &commands_);
+  f.sequence("counts_by_trial", &counts_by_trial_);
+  // The slip the IO will still read: the last second (the longest registered
+  // loop.sensorimotor_delay_ms) of it, after its total length; older entries load as zero.
+  f.add(
+      "slip_history",
+      [this] {
+        const std::size_t keep =
+            static_cast<std::size_t>(std::ceil(1000.0 / config_.loop.step_ms)) + 2;
+        const std::size_t n = slip_history_.size(), from = n > keep ? n - keep : 0;
+        const std::uint64_t total = n;
+        std::string b(reinterpret_cast<const char*>(&total), sizeof total);
+        b.append(reinterpret_cast<const char*>(slip_history_.data() + from),
+                 (n - from) * sizeof(double));
+        return b;
+      },
+      [this](std::string_view b) {
+        std::uint64_t total = 0;
+        if (b.size() < sizeof total || (b.size() - sizeof total) % sizeof(double) != 0)
+          throw std::runtime_error(std::to_string(b.size()) + " bytes, not a length and doubles");
+        std::memcpy(&total, b.data(), sizeof total);
+        const std::size_t tail = (b.size() - sizeof total) / sizeof(double);
+        if (tail > total) throw std::runtime_error("more slips than its length");
+        slip_history_.assign(total, 0.0);
+        if (tail > 0)
+          std::memcpy(slip_history_.data() + (total - tail), b.data() + sizeof total,
+                      tail * sizeof(double));
+      });
+  sections.push_back(std::move(loop));
+  StateSection plant{"plant", {}};
+  plant_.state_fields(&plant.fields);
+  sections.push_back(std::move(plant));
+  network_.state_sections(&sections);
+  if (with_backend) {
+    StateSection backend{"backend", {}};
+    backend_.state_fields(&backend.fields);
+    if (!backend.fields.fields().empty()) sections.push_back(std::move(backend));
+  }
+  return sections;
+}
+
+void VorLoop::save_state(const std::string& path, const StateNotes& notes) {
+  StateHeader header;
+  header.structure = structural_parameters(config_);
+  header.notes = {{"trials_done", std::to_string(trials_done_)},
+                  {"backend", backend_.name()},
+                  {"plane", plane_name(motion_.plane)},
+                  {"peak_velocity_deg_s", format_number(motion_.peak_velocity_deg_s)},
+                  {"frequency_hz", format_number(motion_.frequency_hz)}};
+  header.notes.insert(header.notes.end(), notes.begin(), notes.end());
+  write_state_file(path, header, state_sections(true));
+}
+
+void VorLoop::load_state(const std::string& path) { load_state(path, read_state_file(path)); }
+
+void VorLoop::load_state(const std::string& path, const StateFile& file) {
+  if (trials_done_ != 0 || net_step_ != 0 || robot_step_ != 0)
+    throw std::logic_error("VorLoop::load_state after the first trial");
+  check_structure(path, file.header, structural_parameters(config_));
+  const bool same_backend =
+      file.header.note("backend") == backend_.name() && file.sections.count("backend");
+  restore_sections(path, file, state_sections(same_backend));
+  if (trials_done_ < 0 || net_step_ < 0 || robot_step_ < 0)
+    throw StateFileError(path, "holds negative counters. Fix: save the state again");
 }
 
 }  // namespace vorbench

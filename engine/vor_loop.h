@@ -30,6 +30,7 @@
 #include "engine/loop_clock.h"
 #include "engine/network.h"
 #include "engine/rt_supervisor.h"
+#include "engine/state_io.h"
 #include "engine/vor_plant.h"
 
 namespace vorbench {
@@ -155,6 +156,23 @@ class VorLoop {
   double wall_start_s_ = -1;  // realtime: clock_ at RT = 0
   double error_full_scale_deg_s_;
   double decoder_alpha_;  // eq. (2) alpha for this scenario's amplitude (engine/calibration.h)
+
+ public:
+  // Saving and continuing a run (engine/state_io.h). save_state writes the complete dynamic state
+  // after the trials done so far: the network, the plant, the command buffer, the slip still
+  // needed, the counters and, when it lists one, the backend's state; `notes` go into the header
+  // beside the loop's own (trials_done, backend, the head motion).
+  void save_state(const std::string& path, const StateNotes& notes = {});
+  // Continues a saved run; call before the first trial. Trial numbers, the network's time and
+  // every random stream go on from the saved run (the seed given to the constructor is unused).
+  // This loop's parameters, head motion and backend apply from here on; a structural parameter
+  // that differs is refused (StateFileError naming it). The backend's state is restored when the
+  // state holds one of a backend of the same name, else the head starts afresh.
+  void load_state(const std::string& path);
+  void load_state(const std::string& path, const StateFile& file);  // read_state_file(path)
+
+ private:
+  std::vector<StateSection> state_sections(bool with_backend);
 };
 
 }  // namespace vorbench

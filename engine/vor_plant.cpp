@@ -107,4 +107,11 @@ double VorPlant::step(double input) {
   return output();
 }
 
+void VorPlant::state_fields(StateFields* out) {
+  out->value("x", &x_);
+  out->fixed("input_history", &history_);
+  out->value("head", &head_);
+  out->value("steps", &steps_);
+}
+
 }  // namespace vorbench

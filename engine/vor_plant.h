@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/state_fields.h"
+
 namespace vorbench {
 
 class ParamRegistry;
@@ -54,6 +56,8 @@ class VorPlant {
   const VorPlantParams& params() const { return params_; }
   // Whole steps of the delay (tau = delay_steps * dt + fractional remainder).
   std::size_t delay_steps() const { return delay_steps_; }
+  // State and input history, for a run's state file (engine/state_io.h).
+  void state_fields(StateFields* out);
 
  private:
   double delayed_input(std::size_t steps_back) const;  // u[k - steps_back], 0 before the start
