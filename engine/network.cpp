@@ -2,9 +2,7 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <stdexcept>
-#include <utility>
 
 #include "common/atomic_file.h"
 #include "common/number_format.h"
@@ -290,48 +288,26 @@ void Network::write_weight_snapshots(const std::string& pfpc_path,
 }
 
 void Network::state_sections(std::vector<StateSection>* out) {
-  StateSection net{"network", {}};
-  StateFields& f = net.fields;
-  f.add(
-      "seed", [this] { return std::string(reinterpret_cast<const char*>(&seed_), sizeof seed_); },
-      [this](std::string_view b) {
-        StateFields::require_bytes(b.size(), sizeof seed_);
-        std::memcpy(&seed_, b.data(), sizeof seed_);
-        draw_pf_gains();
-      });
-  f.value("step_index", &step_index_);
-  f.value("head_velocity_deg_s", &head_velocity_deg_s_);
-  f.value("eps_agonist", &eps_ag_);
-  f.value("eps_antagonist", &eps_ant_);
+  StateFields* f = add_section(out, "network");
+  f->value("seed", &seed_, [this] { draw_pf_gains(); });
+  f->value("step_index", &step_index_);
+  f->value("head_velocity_deg_s", &head_velocity_deg_s_);
+  f->value("eps_agonist", &eps_ag_);
+  f->value("eps_antagonist", &eps_ant_);
   // Spikes of the last step, delivered at the start of the next one.
-  f.sequence("pc_spikes", &pc_spikes_);
-  f.sequence("pc_spike_times_ms", &pc_times_);
-  f.sequence("io_spikes", &io_spikes_);
-  f.sequence("io_spike_times_ms", &io_times_);
-  f.sequence("vn_spikes", &vn_spikes_);
-  f.sequence("vn_spike_times_ms", &vn_times_);
-  out->push_back(std::move(net));
-  StateSection mf{"mf_encoder", {}};
-  mf_.state_fields(&mf.fields);
-  out->push_back(std::move(mf));
-  StateSection teacher{"teacher", {}};
-  teacher.fields.value("rng", &teacher_.rng);
-  out->push_back(std::move(teacher));
-  StateSection pc{"pc", {}};
-  pc_->state_fields(&pc.fields);
-  out->push_back(std::move(pc));
-  StateSection io{"io", {}};
-  io_.state_fields(&io.fields);
-  out->push_back(std::move(io));
-  StateSection vn{"vn", {}};
-  vn_.state_fields(&vn.fields);
-  out->push_back(std::move(vn));
-  StateSection pfpc{"pfpc", {}};
-  pfpc_.state_fields(&pfpc.fields);
-  out->push_back(std::move(pfpc));
-  StateSection mfvn{"mfvn", {}};
-  mfvn_.state_fields(&mfvn.fields);
-  out->push_back(std::move(mfvn));
+  f->sequence("pc_spikes", &pc_spikes_);
+  f->sequence("pc_spike_times_ms", &pc_times_);
+  f->sequence("io_spikes", &io_spikes_);
+  f->sequence("io_spike_times_ms", &io_times_);
+  f->sequence("vn_spikes", &vn_spikes_);
+  f->sequence("vn_spike_times_ms", &vn_times_);
+  mf_.state_fields(add_section(out, "mf_encoder"));
+  add_section(out, "teacher")->value("rng", &teacher_.rng);
+  pc_->state_fields(add_section(out, "pc"));
+  io_.state_fields(add_section(out, "io"));
+  vn_.state_fields(add_section(out, "vn"));
+  pfpc_.state_fields(add_section(out, "pfpc"));
+  mfvn_.state_fields(add_section(out, "mfvn"));
 }
 
 }  // namespace vorbench

@@ -26,15 +26,17 @@ struct StateField {
 
 class StateFields {
  public:
-  // One value of a trivially copyable type (a number, a counter, an array of them).
+  // One value of a trivially copyable type (a number, a counter, an array of them);
+  // `after_load` (optional) derives what follows from it once it is loaded.
   template <class T>
-  void value(std::string name, T* v) {
+  void value(std::string name, T* v, std::function<void()> after_load = {}) {
     static_assert(std::is_trivially_copyable_v<T>);
     add(
         std::move(name), [v] { return std::string(reinterpret_cast<const char*>(v), sizeof(T)); },
-        [v](std::string_view b) {
+        [v, after_load](std::string_view b) {
           require_bytes(b.size(), sizeof(T));
           std::memcpy(static_cast<void*>(v), b.data(), sizeof(T));
+          if (after_load) after_load();
         });
   }
   // A vector whose length is part of the structure (one value per cell or synapse): loading
@@ -92,5 +94,11 @@ struct StateSection {
   std::string name;
   StateFields fields;
 };
+
+// Appends an empty section NAME to `out`; its fields, to fill at once (valid until the next).
+inline StateFields* add_section(std::vector<StateSection>* out, std::string name) {
+  out->push_back({std::move(name), {}});
+  return &out->back().fields;
+}
 
 }  // namespace vorbench

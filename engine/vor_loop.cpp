@@ -305,17 +305,16 @@ TrialSummary VorLoop::run_trial(TrialTrace* trace) {
 
 std::vector<StateSection> VorLoop::state_sections(bool with_backend) {
   std::vector<StateSection> sections;
-  StateSection loop{"loop", {}};
-  StateFields& f = loop.fields;
-  f.value("net_step", &net_step_);
-  f.value("robot_step", &robot_step_);
-  f.value("trials_done", &trials_done_);
-  f.value("last_eye_deg_s", &last_eye_deg_s_);
-  f.sequence("commands", &commands_);
-  f.sequence("counts_by_trial", &counts_by_trial_);
+  StateFields* f = add_section(&sections, "loop");
+  f->value("net_step", &net_step_);
+  f->value("robot_step", &robot_step_);
+  f->value("trials_done", &trials_done_);
+  f->value("last_eye_deg_s", &last_eye_deg_s_);
+  f->sequence("commands", &commands_);
+  f->sequence("counts_by_trial", &counts_by_trial_);
   // The slip the IO will still read: the last second (the longest registered
   // loop.sensorimotor_delay_ms) of it, after its total length; older entries load as zero.
-  f.add(
+  f->add(
       "slip_history",
       [this] {
         const std::size_t keep =
@@ -339,15 +338,11 @@ std::vector<StateSection> VorLoop::state_sections(bool with_backend) {
           std::memcpy(slip_history_.data() + (total - tail), b.data() + sizeof total,
                       tail * sizeof(double));
       });
-  sections.push_back(std::move(loop));
-  StateSection plant{"plant", {}};
-  plant_.state_fields(&plant.fields);
-  sections.push_back(std::move(plant));
+  plant_.state_fields(add_section(&sections, "plant"));
   network_.state_sections(&sections);
   if (with_backend) {
-    StateSection backend{"backend", {}};
-    backend_.state_fields(&backend.fields);
-    if (!backend.fields.fields().empty()) sections.push_back(std::move(backend));
+    backend_.state_fields(add_section(&sections, "backend"));
+    if (sections.back().fields.fields().empty()) sections.pop_back();  // a backend without state
   }
   return sections;
 }
