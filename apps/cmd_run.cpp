@@ -40,6 +40,8 @@ struct CliRunOptions {
   int live_port = -1;  // -1: no live view
   std::string live_host = "127.0.0.1";
   double live_linger_s = 0;
+  bool save_state = false;
+  std::string load_state;
 };
 
 // An empty --out would silently mean the default folder (results/...), where it replaced a
@@ -74,6 +76,19 @@ void add_run_options(CLI::App* cmd, CliRunOptions* o) {
   cmd->add_option("--yarp-server", o->yarp_server, "YARP name server HOST:PORT (yarp backend)");
   cmd->add_option("--robot", o->robot, "YARP robot prefix (yarp backend)");
   cmd->add_flag("--no-plots", o->no_plots, "skip the figures");
+  cmd->add_flag("--save-state", o->save_state,
+                "write the learned state after the last trial to state_end.bin in the run "
+                "directory (about 3.5 MB; docs/run-directory.md)");
+  cmd->add_option("--load-state", o->load_state,
+                  "continue from a saved state: a state_end.bin or a run directory holding one "
+                  "(trial numbers go on; structural parameters must match)")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            return text.empty() ? "expects a state file or a run directory, got an empty path. "
+                                  "Fix: give RUN_DIR or RUN_DIR/state_end.bin"
+                                : "";
+          },
+          "", ""));
   cmd->add_option("--flow-every", o->flow_every,
                   "measure retinal slip by optical flow on trial 1, every K-th and the last "
                   "(needs eye cameras: --backend sim)")
@@ -109,6 +124,8 @@ RunOptions to_run_options(const CliRunOptions& c, const std::string& scenario) {
   r.video_trials = c.video_trials;
   r.error_source = c.error_source;
   r.flow_method = c.flow_method;
+  r.save_state = c.save_state;
+  r.load_state = c.load_state;
   if (!c.yarp_server.empty()) r.backend_options["yarp_server"] = c.yarp_server;
   r.backend_options["robot"] = c.robot;
   return r;

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "common/atomic_file.h"
+#include "engine/state_io.h"
 #include "experiment/run_dir.h"
 #include "experiment/scenario.h"
 #if VORBENCH_WITH_VISION
@@ -78,6 +79,20 @@ std::string write_movie(const RunVision& vision, const std::string& out,
   return vision.write_movie(out, rows);
 }
 #endif
+
+// The state file a --load-state (or load_state:) names, absolute: the file itself, or a run
+// directory's state_end.bin.
+std::string resolve_state_file(const std::string& given) {
+  const fs::path p = fs::absolute(given).lexically_normal();
+  if (!fs::is_directory(p)) return p.string();
+  const fs::path file = p / run_file::kStateEnd;
+  if (!fs::exists(file))
+    throw StateFileError(p.string(), "is a folder without " + std::string(run_file::kStateEnd) +
+                                         " (its run did not save its state). Fix: give a run "
+                                         "directory of a run made with --save-state, or a state "
+                                         "file");
+  return file.string();
+}
 
 }  // namespace
 
@@ -153,18 +168,41 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     if (o.trials) apply_set(sc, "trials=" + std::to_string(*o.trials), registry, "--trials");
     if (o.seed) apply_set(sc, "seed=" + std::to_string(*o.seed), registry, "--seed");
     if (!o.backend.empty()) apply_set(sc, "backend=" + o.backend, registry, "--backend");
+    if (!o.load_state.empty())
+      apply_set(sc, "load_state=" + o.load_state, registry, "--load-state");
     apply_overrides(sc, registry);
     config.validate();
     check_backend(sc, backend_names());  // before the run directory is touched
 #if VORBENCH_WITH_VISION
     if (!o.video_trials.empty()) vision::select_video_trials(sc.trials, o.video_trials);  // throws
 #endif
+    // A saved state is read and checked against this run's structure before the run directory
+    // is touched: a refused state leaves nothing behind.
+    std::optional<StateFile> state;
+    StateProvenance provenance;
+    if (!sc.load_state.empty()) {
+      if (o.flow_every > 0 || o.video || !o.video_trials.empty() || o.error_source == "flow")
+        throw std::invalid_argument(
+            "--load-state does not go with --flow-every, --video or --error-source flow yet "
+            "(they count trials from 1). Fix: leave those options out of the continued run");
+      sc.load_state = resolve_state_file(sc.load_state);
+      state = read_state_file(sc.load_state);
+      check_structure(sc.load_state, state->header, structural_parameters(config));
+      const std::string done = state->header.note("trials_done");
+      if (done.empty() || done.find_first_not_of("0123456789") != std::string::npos ||
+          done.size() > 9)
+        throw StateFileError(sc.load_state, "records no trial count. Fix: save the state again");
+      provenance.loaded_from = sc.load_state;
+      provenance.source_run = state->header.note("run_dir");
+      provenance.first_trial = std::stoi(done) + 1;
+    }
     result.scenario = sc.name;
     const std::string out =
         o.out_dir.empty() ? (fs::path(o.source_dir) / "results" / sc.name).string() : o.out_dir;
 
     summary = scenario_summary(sc);
     summary.realtime = o.realtime;
+    if (state) summary.state = provenance;
     files.emplace(out, summary, o.force);
     result.out_dir = out;
     files->write_config(scenario_config_yaml(sc, registry));
@@ -177,7 +215,9 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     backend = make_backend(sc.backend, backend_options);
     const bool realtime = o.realtime || backend->wall_clock();
     summary.realtime = realtime;
-    VorLoop loop(config, sc.motion(), *backend, sc.seed, realtime, sc.trials);
+    VorLoop loop(config, sc.motion(), *backend, sc.seed, realtime,
+                 provenance.first_trial - 1 + sc.trials);
+    if (state) loop.load_state(sc.load_state, *state);
 #if VORBENCH_WITH_VISION
     vision::RunVisionOptions vo;
     vo.flow_every = o.flow_every;
@@ -239,6 +279,13 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     files->write_spikes(run_file::kSpikesLast, loop.raster_last());
     loop.network().write_weight_snapshots(files->path(run_file::kWeightsPfpcEnd),
                                           files->path(run_file::kWeightsMfvnEnd));
+    if (o.save_state) {
+      loop.save_state(
+          files->path(run_file::kStateEnd),
+          {{"run_dir", fs::absolute(out).lexically_normal().string()}, {"scenario", sc.name}});
+      provenance.saved = run_file::kStateEnd;
+    }
+    if (state || o.save_state) summary.state = provenance;
 
     summary.error_full_scale_deg_s = loop.error_full_scale_deg_s();
     summary.decoder_deg_s_per_spike = loop.decoder_alpha_deg_s_per_spike();

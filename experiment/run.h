@@ -4,7 +4,8 @@
 // A run directory (experiment/run_dir.h, written by its RunDirWriter) holds config.yaml (the
 // resolved configuration: `vorbench run RUN_DIR/config.yaml` repeats the run), trials.csv,
 // trace_first.csv, trace_last.csv, spikes_first.csv, spikes_last.csv,
-// weights_{pfpc,mfvn}_{start,end}.npy, summary.json, realtime.csv (realtime runs), RUNNING
+// weights_{pfpc,mfvn}_{start,end}.npy, summary.json, realtime.csv (realtime runs), state_end.bin
+// (--save-state), RUNNING
 // while it is being written and the figures made by results/plot_run.py.
 #pragma once
 
@@ -58,6 +59,13 @@ struct RunOptions {
   std::string error_source = "encoder";  // encoder | flow
   std::string flow_method = "lk";        // lk | dis | farneback
   double camera_fps = 30.0;
+  // The learned state (engine/state_io.h): save_state writes state_end.bin into the run directory
+  // after the last trial; load_state (a state file, or a run directory holding state_end.bin)
+  // continues from it: its trials, time and random streams go on (the scenario's seed is unused),
+  // this run's parameters and head motion apply. The run's config.yaml records the file
+  // (load_state:), so that it reproduces the run.
+  bool save_state = false;
+  std::string load_state;
   // Called after every trial, in the run's thread (a batch calls it from several threads).
   TrialObserver on_trial;
 };

@@ -104,7 +104,7 @@ const char* kLayoutFiles[] = {
     run_file::kTrials,           run_file::kTraceFirst,     run_file::kTraceLast,
     run_file::kSpikesFirst,      run_file::kSpikesLast,     run_file::kRealtime,
     run_file::kWeightsPfpcStart, run_file::kWeightsPfpcEnd, run_file::kWeightsMfvnStart,
-    run_file::kWeightsMfvnEnd};
+    run_file::kWeightsMfvnEnd,   run_file::kStateEnd};
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() &&
@@ -287,6 +287,11 @@ std::string summary_json(const RunSummary& s) {
                          << ", \"head_velocity\": " << json_string(f.head_velocity)
                          << ", \"mean_cycle_s\": " << json_number(f.mean_cycle_s) << "}";
   }
+  if (s.state)
+    key("state") << "{\"loaded_from\": " << json_string(s.state->loaded_from)
+                 << ", \"source_run\": " << json_string(s.state->source_run)
+                 << ", \"first_trial\": " << s.state->first_trial
+                 << ", \"saved\": " << json_string(s.state->saved) << "}";
   if (!s.interrupted_by.empty()) {
     key("status") << json_string("interrupted");
     key("interrupted_by") << json_string(s.interrupted_by);
@@ -505,6 +510,17 @@ RunSummary read_summary(const std::string& path) {
                                           "> 0 (s) or null", positive)
                             : NAN};
     }
+    if (const YAML::Node n = root["state"]) {
+      in.object(n, "state");
+      auto text = [&](const char* key) {
+        return n[key] ? in.string(n[key], std::string("state.") + key) : "";
+      };
+      StateProvenance p{text("loaded_from"), text("source_run"), 1, text("saved")};
+      if (n["first_trial"])
+        p.first_trial = static_cast<int>(
+            in.integer(n["first_trial"], "state.first_trial", "an integer >= 1", 1, 2000000000));
+      s.state = p;
+    }
     if (const YAML::Node n = root["trials_done"])
       s.trials_done = static_cast<int>(in.integer(
           n, "trials_done",
@@ -549,10 +565,13 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
     TrialRow r;
     const double trial = parse_field(f[0], path, line, "trial", false);
     r.trial = static_cast<int>(trial);
-    if (trial != static_cast<double>(rows.size() + 1))
-      throw RunFileError(path, line,
-                         "trial is " + f[0] + ", expected " + std::to_string(rows.size() + 1) +
-                             " (trial numbers count up by one from 1)");
+    // A run continued from a saved state (--load-state) goes on from its source's trials.
+    const double expected = rows.empty() ? std::max(1.0, std::floor(trial)) : rows.back().trial + 1;
+    if (trial != expected)
+      throw RunFileError(
+          path, line,
+          "trial is " + f[0] + ", expected " + format_number(expected) +
+              " (trial numbers count up by one from 1, or from a loaded state's first trial)");
     // The VOR metrics are always measured; network columns are empty for recorded sessions.
     double* network[] = {&r.cf_rate_hz, &r.pc_rate_hz, &r.vn_rate_hz, &r.mean_pfpc_nS,
                          &r.mean_mfvn_nS};

@@ -5,8 +5,8 @@
 // Layout (schema_version 1, run_file:: below): summary.json, config.yaml (the resolved
 // configuration, `vorbench run` only), trials.csv, trace_first.csv, trace_last.csv,
 // weights_{pfpc,mfvn}_{start,end}.npy (float32 2-D, GC x PC and MF x VN), spikes_*.csv, an
-// optional realtime.csv, a yarp backend's recording yarp_session/ and RUNNING while the run is
-// being written. trials.csv may carry a last column slip_flow_deg_s. A run imported from a
+// optional realtime.csv, state_end.bin (--save-state, engine/state_io.h), a yarp backend's
+// recording yarp_session/ and RUNNING while the run is being written. trials.csv may carry a last column slip_flow_deg_s. A run imported from a
 // recording has no network: summary.json says "network": false, its network columns in
 // trials.csv (and the output / IO-input columns of its traces) are empty and it has no weights
 // or spikes.
@@ -50,6 +50,7 @@ inline constexpr const char* kWeightsPfpcEnd = "weights_pfpc_end.npy";
 inline constexpr const char* kWeightsMfvnStart = "weights_mfvn_start.npy";
 inline constexpr const char* kWeightsMfvnEnd = "weights_mfvn_end.npy";
 inline constexpr const char* kYarpSession = "yarp_session";  // a folder (the yarp backend's)
+inline constexpr const char* kStateEnd = "state_end.bin";    // --save-state (engine/state_io.h)
 }  // namespace run_file
 
 class RunFileError : public std::runtime_error {
@@ -84,6 +85,16 @@ struct SlipFlow {  // mean |slip| by optical flow, first and last trial, deg/s
   bool operator==(const SlipFlow&) const = default;
 };
 
+// Where a run's learned state came from and where it went (`--load-state`, `--save-state`):
+// summary.json's "state". Empty strings: none.
+struct StateProvenance {
+  std::string loaded_from;  // the state file the run started from
+  std::string source_run;   // the run directory that saved it (as the file says)
+  int first_trial = 1;      // the run's first trial number (trials done in the state + 1)
+  std::string saved;        // the state file the run wrote at its end (kStateEnd)
+  bool operator==(const StateProvenance&) const = default;
+};
+
 struct ImportedFrom {  // where an imported session came from
   std::string session, state, imu, command, stamp, head_velocity;
   double mean_cycle_s = NAN;
@@ -113,6 +124,7 @@ struct RunSummary {
   std::optional<double> steps_within_rt_bounds;
   std::optional<std::vector<std::pair<std::string, std::string>>> overrides;  // key, value
   std::optional<ImportedFrom> imported_from;
+  std::optional<StateProvenance> state;
   std::optional<int> trials_done;  // a failed or interrupted run: the trials it finished
   std::string error;               // a failed run says why (written when not empty)
   // An interrupted run (SIGINT, SIGTERM): the signal's name; written as "status": "interrupted"

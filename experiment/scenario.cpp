@@ -43,8 +43,23 @@ std::string compose(const std::string& file, int line, const std::string& key,
   throw ScenarioError(at.file, at.line, key, message);
 }
 
+// A YAML double-quoted string (a path may hold ':', '#' or spaces).
+std::string quoted_yaml(const std::string& text) {
+  std::string out = "\"";
+  for (char ch : text) {
+    if (ch == '"' || ch == '\\') out += '\\';
+    out += ch;
+  }
+  return out + "\"";
+}
+
+// Fixed keys a scenario may leave out.
+constexpr const char* kOptionalFixedKeys[] = {"load_state"};
+
 bool is_fixed_key(const std::string& key) {
-  return std::find(std::begin(kFixedKeys), std::end(kFixedKeys), key) != std::end(kFixedKeys);
+  return std::find(std::begin(kFixedKeys), std::end(kFixedKeys), key) != std::end(kFixedKeys) ||
+         std::find(std::begin(kOptionalFixedKeys), std::end(kOptionalFixedKeys), key) !=
+             std::end(kOptionalFixedKeys);
 }
 
 // Numbers in messages: 6 significant digits.
@@ -91,6 +106,7 @@ bool parse_u64(const std::string& text, std::uint64_t& out) {
 // "Fix:" advice for an unknown key: the closest known key, or the keys of the same section.
 std::string unknown_key_advice(const std::string& key, const vorbench::ParamRegistry& registry) {
   std::vector<std::string> known(std::begin(kFixedKeys), std::end(kFixedKeys));
+  known.insert(known.end(), std::begin(kOptionalFixedKeys), std::end(kOptionalFixedKeys));
   for (const auto& f : registry.fields()) known.push_back(f.key);
   const std::string best = vorbench::closest_word(key, known);
   if (!best.empty()) return "did you mean '" + best + "'?";
@@ -174,6 +190,10 @@ void set_fixed(Scenario& s, const std::string& key, const std::string& text, boo
     s.backend = text;
     s.backend_file = at.file;
     s.backend_line = at.line;
+  } else if (key == "load_state") {
+    // The file is read (and refused with its own message) when the run starts.
+    if (text.empty()) wrong("a state file or a run directory holding state_end.bin");
+    s.load_state = text;
   } else if (numeric && quoted) {
     wrong("a number without quotes");
   } else if (key == "peak_velocity_deg_s") {
@@ -434,6 +454,7 @@ std::string scenario_config_yaml(const Scenario& s, const vorbench::ParamRegistr
      << "\npeak_velocity_deg_s: " << exact_number(s.peak_velocity_deg_s)
      << "\nfrequency_hz: " << exact_number(s.frequency_hz) << "\ntrials: " << s.trials
      << "\nseed: " << s.seed << "\nbackend: " << s.backend << "\n";
+  if (!s.load_state.empty()) os << "load_state: " << quoted_yaml(s.load_state) << "\n";
   KeyTree root;
   for (const auto& f : registry.fields()) {
     KeyTree* node = &root;

@@ -9,6 +9,7 @@
 //   trials: 300              # 1 .. 100000 trials of one period each
 //   seed: 1                  # unsigned 64-bit
 //   backend: kinematic       # a backend name; the run checks it against the registered ones
+//   load_state: RUN/state_end.bin  # optional: continue from a saved state (engine/state_io.h)
 //   plasticity:              # optional nested maps: the flattened dotted keys
 //     pfpc: true             #   (plasticity.pfpc) must be in the ParamRegistry
 //
@@ -62,6 +63,7 @@ struct Scenario {
   std::string backend_file;                 // where backend was set (the file or "--set")
   int backend_line = 0;                     // and its line (0: none)
   std::string file;                         // the file it was loaded from
+  std::string load_state;                   // a state file or run directory to continue from
   std::vector<ScenarioOverride> overrides;  // in file order; a later --set of a key replaces it
 
   HeadMotion motion() const { return {plane, peak_velocity_deg_s, frequency_hz}; }

@@ -10,6 +10,7 @@ CATALOGUE is a JSON file {"entries": [ENTRY, ...]}; every ENTRY is one bad input
   fixtures  optional list of prepared inputs copied into the scratch dir first:
               "run_h30"  a real run directory (vorbench run h30, 2 trials) at {dir}/a
               "run_h30b" the same scenario, another seed, at {dir}/b
+              "run_h30_state" the run_h30 run with --save-state (its state_end.bin) at {dir}/s
               "run_v30"  a run of scenario v30 at {dir}/v
               "session"  a valid yarpdatadumper session (head state:o, h30) at {dir}/session
   files     optional {relative path: content}; content is a string (written as UTF-8), or
@@ -69,6 +70,14 @@ def gen_cut(a, d):
 def gen_cut_to(a, d):
     """{"from": FILE, "bytes": N}: the first N bytes of FILE."""
     return read_from(a, d)[: int(a["bytes"])]
+
+
+def gen_patch(a, d):
+    """{"from": FILE, "offset": N, "hex": "02 00"}: FILE with the bytes at offset N overwritten."""
+    data = bytearray(read_from(a, d))
+    new = bytes.fromhex(a["hex"])
+    data[int(a["offset"]):int(a["offset"]) + len(new)] = new
+    return bytes(data)
 
 
 def gen_replace(a, d):
@@ -196,6 +205,7 @@ GENERATORS = {
     "cut": gen_cut,
     "cut_to": gen_cut_to,
     "replace": gen_replace,
+    "patch": gen_patch,
     "lines": gen_lines,
     "csv_cell": gen_csv_cell,
     "line_edit": gen_line_edit,
@@ -276,13 +286,14 @@ def make_fixtures(binary, root, needed):
         "run_h30": ["h30", "1"],
         "run_h30b": ["h30", "2"],
         "run_v30": ["v30", "1"],
+        "run_h30_state": ["h30", "1", "--save-state"],
     }
     for name in sorted(needed):
         dest = os.path.join(root, "fixtures", name)
         if name in runs:
-            scenario, seed = runs[name]
+            scenario, seed = runs[name][:2]
             cmd = [binary, "run", scenario, "--trials", "2", "--seed", seed, "--no-plots",
-                   "--out", dest]
+                   "--out", dest] + runs[name][2:]
             p = subprocess.run(cmd, capture_output=True, text=True, timeout=300,
                                cwd=os.path.join(root))
             if p.returncode != 0:
@@ -303,7 +314,8 @@ def make_fixtures(binary, root, needed):
     return made
 
 
-FIXTURE_PLACE = {"run_h30": "a", "run_h30b": "b", "run_v30": "v", "session": "session"}
+FIXTURE_PLACE = {"run_h30": "a", "run_h30b": "b", "run_v30": "v", "run_h30_state": "s",
+                 "session": "session"}
 
 
 # ---------------------------------------------------------------------------------------------
