@@ -39,4 +39,8 @@ double Calibration::decoder_alpha_deg_s_per_spike(double peak_deg_s) const {
   return std::min(decoder_deg_s_per_spike, peak_deg_s / decoder_min_spikes_at_peak);
 }
 
+double Calibration::error_full_scale_deg_s(double peak_deg_s) const {
+  return std::max(error_full_scale_fraction * peak_deg_s, error_full_scale_min_deg_s);
+}
+
 }  // namespace vorbench

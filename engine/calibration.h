@@ -82,8 +82,11 @@ struct Calibration {
   // 8 (0.205) with alpha 4 and a 5 deg/s floor; 60-150 deg/s scenarios keep alpha 4.
   double decoder_deg_s_per_spike = 4.0;
   double decoder_min_spikes_at_peak = 15.0;
-  // Alpha for a scenario whose head velocity peaks at peak_deg_s.
+  // Alpha for a head velocity peaking at peak_deg_s (the sensed estimate, or with paper inputs the
+  // scenario's peak).
   double decoder_alpha_deg_s_per_spike(double peak_deg_s) const;
+  // The error's full scale for that peak: max(fraction x peak, min).
+  double error_full_scale_deg_s(double peak_deg_s) const;
 
   // Throws std::invalid_argument naming the parameter by its key under `prefix`.
   void validate(const std::string& prefix = "calibration.") const;

@@ -31,12 +31,27 @@ void GcParams::register_params(ParamRegistry& r, const std::string& p) {
 
 GcStateGenerator::GcStateGenerator(const GcParams& p) : params(p) { params.validate(); }
 
-void GcStateGenerator::spikes_at(double t_ms, std::vector<int>* cells) const {
-  const double k = t_ms / params.state_ms;
+namespace {
+// The state step at t_ms, or -1 when t_ms is not on the state grid.
+long long state_step(double t_ms, double state_ms) {
+  const double k = t_ms / state_ms;
   const double k_round = std::round(k);
-  if (std::fabs(k - k_round) > 1e-6) return;
-  const long long step = static_cast<long long>(k_round);
+  if (std::fabs(k - k_round) > 1e-6) return -1;
+  return static_cast<long long>(k_round);
+}
+}  // namespace
+
+void GcStateGenerator::spikes_at(double t_ms, std::vector<int>* cells) const {
+  const long long step = state_step(t_ms, params.state_ms);
+  if (step < 0) return;
   const int state = static_cast<int>(((step % params.states) + params.states) % params.states);
+  for (int a = 0; a < params.active_per_state; ++a)
+    cells->push_back(state * params.active_per_state + a);
+}
+
+void GcStateGenerator::spikes_of_state(double t_ms, int state, std::vector<int>* cells) const {
+  if (state_step(t_ms, params.state_ms) < 0) return;
+  state = ((state % params.states) + params.states) % params.states;
   for (int a = 0; a < params.active_per_state; ++a)
     cells->push_back(state * params.active_per_state + a);
 }

@@ -26,8 +26,13 @@ struct GcParams {
 struct GcStateGenerator {
   explicit GcStateGenerator(const GcParams& params);
 
-  // The cells spiking at time t_ms, which must be a multiple of state_ms (else none).
+  // The cells spiking at time t_ms, which must be a multiple of state_ms (else none): the
+  // paper's clock, state = (t / state_ms) mod states.
   void spikes_at(double t_ms, std::vector<int>* cells) const;
+  // The same for a state chosen by the caller (a granular layer driven by the sensed motion,
+  // engine/sensed_motion.h, or a clock of another period): the cells of `state` spike at every
+  // multiple of state_ms.
+  void spikes_of_state(double t_ms, int state, std::vector<int>* cells) const;
 
   GcParams params;
 };

@@ -43,7 +43,8 @@ struct HeadState {
   double gyro_deg_s[3] = {0, 0, 0};      // head angular velocity about the pitch, roll, yaw axes
 
   // Head and eye(-in-head) velocity of a plane, in the convention above.
-  double head_velocity_deg_s(Plane plane) const;
+  double head_velocity_deg_s(Plane plane) const;  // from the neck's encoders
+  double gyro_velocity_deg_s(Plane plane) const;  // from the gyro (the head's own sensor)
   double eye_velocity_deg_s(Plane plane) const;
   double eye_position_deg(Plane plane) const;
 };

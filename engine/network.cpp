@@ -180,7 +180,10 @@ void Network::step() {
   mf_now_.clear();
   teach_now_.clear();
   if (switches.generation) {
-    gc_.spikes_at(t, &gc_now_);
+    if (gc_state_ < 0)
+      gc_.spikes_at(t, &gc_now_);
+    else
+      gc_.spikes_of_state(t, gc_state_, &gc_now_);
     mf_.spikes(head_velocity_deg_s_, dt, &mf_now_);
     if (step_index_ % teaching_every_ == 0) teacher_.spikes(eps_ag_, eps_ant_, &teach_now_);
     busy_wait_us(injected_load.generation_us);

@@ -114,6 +114,9 @@ class Network {
   // Inputs held until the next call: head velocity for the MF encoder, normalised errors for
   // the teaching input.
   void set_inputs(double head_velocity_deg_s, double eps_agonist, double eps_antagonist);
+  // The granular state to replay (engine/gc_state_generator.h), held until the next call; -1
+  // (the default) runs the paper's clock.
+  void set_gc_state(int state) { gc_state_ = state; }
 
   // Advances the network to t_ms (rounded to the step grid) and returns the spike counts.
   SpikeCounts advance_to(double t_ms);
@@ -161,6 +164,7 @@ class Network {
   long long step_index_ = 0;
   long long teaching_every_ = 8;
   double head_velocity_deg_s_ = 0, eps_ag_ = 0, eps_ant_ = 0;
+  int gc_state_ = -1;
   bool recording_ = false;
   std::vector<SpikeEvent> raster_;
   ComponentTimes times_;

@@ -18,6 +18,8 @@ void LoopParams::validate() const {
   require_above("loop.sensorimotor_delay_ms", sensorimotor_delay_ms, "loop.technological_delay_ms",
                 technological_delay_ms);
   plant.validate("plant.");
+  sensed.validate("loop.sensed.");
+  quick_phase.validate("loop.quick_phase.");
 }
 
 void LoopParams::register_params(ParamRegistry& r) {
@@ -27,9 +29,17 @@ void LoopParams::register_params(ParamRegistry& r) {
         {0.1, 1000, "ms", "paper §II.G, eq. (29)-(31)", "age of the retinal slip the IO receives"});
   r.add("loop.technological_delay_ms", &technological_delay_ms,
         {0, 1000, "ms", "paper §II.G", "robot <-> network transport delay"});
+  r.add("loop.paper_inputs", &paper_inputs, "paper §II.B; stimulus knowledge, off by default",
+        "the paper's inputs: MF from the scenario's analytic motion mf_lead_ms ahead, the granular "
+        "clock with the motion's period, decoder and error scaled from the scenario's peak");
   r.add("loop.mf_lead_ms", &mf_lead_ms,
         {-500, 500, "ms", "calibration, engine/calibration.h",
-         "lead of the MF head-velocity pattern over the network's time (0: in phase)"});
+         "paper inputs: lead of the MF head-velocity pattern over the network's time"});
+  r.add("loop.afferent_lead_ms", &afferent_lead_ms,
+        {0, 500, "ms", "calibration, engine/calibration.h",
+         "sensed inputs: the MF signal is v + this x dv/dt of the sensed head velocity"});
+  sensed.register_params(r, "loop.sensed.");
+  quick_phase.register_params(r, "loop.quick_phase.");
   plant.register_params(r, "plant.");
 }
 
@@ -58,7 +68,7 @@ void ExperimentConfig::register_params(ParamRegistry& r) {
 
 void TrialTrace::clear() {
   for (auto* v : {&t_s, &head_vel_deg_s, &eye_vel_deg_s, &error_deg_s, &output_deg_s, &io_ag_input,
-                  &io_ant_input})
+                  &io_ant_input, &eye_pos_deg, &quick_phase})
     v->clear();
 }
 
@@ -109,6 +119,32 @@ void vor_metrics(const TrialTrace& tr, double f, double* gain, double* phase_deg
   *mae = tr.error_deg_s.empty() ? 0.0 : sum / static_cast<double>(tr.error_deg_s.size());
 }
 
+TrialTrace slow_phase(const TrialTrace& tr) {
+  if (tr.quick_phase.size() != tr.t_s.size()) return tr;
+  TrialTrace out;
+  for (size_t k = 0; k < tr.t_s.size(); ++k) {
+    if (tr.quick_phase[k] != 0) continue;
+    out.t_s.push_back(tr.t_s[k]);
+    out.head_vel_deg_s.push_back(tr.head_vel_deg_s[k]);
+    out.eye_vel_deg_s.push_back(tr.eye_vel_deg_s[k]);
+    out.error_deg_s.push_back(tr.error_deg_s[k]);
+    out.output_deg_s.push_back(tr.output_deg_s[k]);
+    out.io_ag_input.push_back(tr.io_ag_input[k]);
+    out.io_ant_input.push_back(tr.io_ant_input[k]);
+    out.eye_pos_deg.push_back(tr.eye_pos_deg[k]);
+    out.quick_phase.push_back(0.0);
+  }
+  return out;
+}
+
+double eye_limit_fraction(const TrialTrace& tr, double limit_deg) {
+  if (tr.eye_pos_deg.empty()) return 0.0;
+  // Within 0.05 deg of the limit counts as at it (the backends stop the joint there).
+  long long at = 0;
+  for (double x : tr.eye_pos_deg) at += std::fabs(x) >= limit_deg - 0.05;
+  return static_cast<double>(at) / static_cast<double>(tr.eye_pos_deg.size());
+}
+
 namespace {
 double wall_now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -125,15 +161,22 @@ VorLoop::VorLoop(const ExperimentConfig& config, const HeadMotion& motion, HeadB
       realtime_(realtime),
       step_s_(config.loop.step_ms * 1e-3),
       total_trials_(total_trials),
-      clock_(clock ? clock : &steady_clock_) {
+      clock_(clock ? clock : &steady_clock_),
+      sensed_(config.loop.sensed, config.loop.step_ms * 1e-3) {
   require_positive("frequency_hz", motion.frequency_hz);
   require_positive("peak_velocity_deg_s", motion.peak_velocity_deg_s);
   steps_per_trial_ = std::llround(1.0 / motion.frequency_hz / step_s_);
   delay_steps_ = std::llround(config.loop.sensorimotor_delay_ms / config.loop.step_ms);
+  mf_delay_steps_ = std::llround(config.loop.technological_delay_ms / config.loop.step_ms);
   const Calibration& cal = config.network.calibration;
-  error_full_scale_deg_s_ = std::max(cal.error_full_scale_fraction * motion.peak_velocity_deg_s,
-                                     cal.error_full_scale_min_deg_s);
-  decoder_alpha_ = cal.decoder_alpha_deg_s_per_spike(motion.peak_velocity_deg_s);
+  const double peak = config.loop.paper_inputs ? motion.peak_velocity_deg_s : 0.0;
+  error_full_scale_deg_s_ = cal.error_full_scale_deg_s(peak);
+  decoder_alpha_ = cal.decoder_alpha_deg_s_per_spike(peak);
+  if (config.loop.paper_inputs) {
+    period_s_ = 1.0 / motion.frequency_hz;
+    const GcParams& gc = config.network.gc;
+    native_clock_ = std::fabs(period_s_ - gc.trial_ms() * 1e-3) < 1e-9;
+  }
   backend_.start(motion_);
 }
 
@@ -150,13 +193,39 @@ double VorLoop::delayed_slip(long long k) const {
   return slip_history_[std::min<long long>(j, static_cast<long long>(slip_history_.size()) - 1)];
 }
 
-void VorLoop::network_step(long long k) {
+void VorLoop::set_network_inputs(long long k, double slip, double* eps_ag, double* eps_ant) {
   const double t_s = static_cast<double>(k) * step_s_;
-  const double slip = delayed_slip(k);
-  const double eps_ag = std::clamp(slip / error_full_scale_deg_s_, 0.0, 1.0);
-  const double eps_ant = std::clamp(-slip / error_full_scale_deg_s_, 0.0, 1.0);
-  network_.set_inputs(motion_.velocity_deg_s(t_s + config_.loop.mf_lead_ms * 1e-3), eps_ag,
-                      eps_ant);
+  double mf_deg_s = 0;
+  if (config_.loop.paper_inputs) {
+    mf_deg_s = motion_.velocity_deg_s(t_s + config_.loop.mf_lead_ms * 1e-3);
+    if (!native_clock_) {
+      // The paper's clock with the motion's period: the state is the phase within the period.
+      const int states = config_.network.gc.states;
+      const double phase = std::fmod(t_s, period_s_) / period_s_;
+      network_.set_gc_state(std::min(states - 1, static_cast<int>(phase * states)));
+    }
+  } else {
+    // What the gyro sensed a technological delay ago (at the start of the run the head is at
+    // rest: nothing sensed yet).
+    const long long j = k - 1 - mf_delay_steps_;
+    SensedSample in;
+    if (j >= 0 && !sensed_history_.empty())
+      in = sensed_history_[std::min<long long>(j,
+                                               static_cast<long long>(sensed_history_.size()) - 1)];
+    mf_deg_s = in.mf_deg_s;
+    network_.set_gc_state(in.gc_state);
+    const Calibration& cal = config_.network.calibration;
+    error_full_scale_deg_s_ = cal.error_full_scale_deg_s(in.peak_deg_s);
+    decoder_alpha_ = cal.decoder_alpha_deg_s_per_spike(in.peak_deg_s);
+  }
+  *eps_ag = std::clamp(slip / error_full_scale_deg_s_, 0.0, 1.0);
+  *eps_ant = std::clamp(-slip / error_full_scale_deg_s_, 0.0, 1.0);
+  network_.set_inputs(mf_deg_s, *eps_ag, *eps_ant);
+}
+
+void VorLoop::network_step(long long k) {
+  double eps_ag = 0, eps_ant = 0;
+  set_network_inputs(k, delayed_slip(k), &eps_ag, &eps_ant);
   const int trial = static_cast<int>(k / steps_per_trial_);
   const bool record = trial == 0 || trial == total_trials_ - 1;
   network_.set_recording(record);
@@ -194,19 +263,41 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
     commands_.pop_front();
   }
   last_eye_deg_s_ = cmd.eye_deg_s;
+  // The slow phase is the reflex's command; a quick phase adds a reset toward the centre.
+  const QuickPhaseParams& qp = config_.loop.quick_phase;
+  const bool was_quick = quick_phase_.direction != 0;
+  const double eye_cmd = quick_phase_command(qp, eye_deg_, cmd.eye_deg_s, &quick_phase_);
+  const bool quick = quick_phase_.direction != 0;
+  if (quick && !was_quick) ++quick_phases_in_trial_;
+  // The mark covers the quick phase and the plant's settling after it (its 5 ms delay and
+  // T2 = 50 ms lag on a real or simulated eye; 10 ms on the ideal one).
+  if (quick) quick_phase_settle_ = 5;
+  const bool marked = quick || quick_phase_settle_ > 0;
+  if (!quick && quick_phase_settle_ > 0) --quick_phase_settle_;
   EyeVelocityCommand eye;
   if (motion_.plane == Plane::kHorizontal)
-    eye.version_deg_s = cmd.eye_deg_s;
+    eye.version_deg_s = eye_cmd;
   else
-    eye.tilt_deg_s = cmd.eye_deg_s;
+    eye.tilt_deg_s = eye_cmd;
   const HeadState s = backend_.step(eye, step_s_);
+  eye_deg_ = s.eye_position_deg(motion_.plane);
+  if (!config_.loop.paper_inputs) {
+    sensed_.update(s.gyro_velocity_deg_s(motion_.plane));
+    const int states = config_.network.gc.states;
+    const double turn = sensed_.phase_rad() / (2.0 * std::numbers::pi);
+    sensed_history_.push_back({sensed_.velocity_deg_s() + config_.loop.afferent_lead_ms * 1e-3 *
+                                                              sensed_.acceleration_deg_s2(),
+                               std::min(states - 1, static_cast<int>(turn * states)),
+                               sensed_.peak_velocity_estimate_deg_s()});
+  }
   const double head = s.head_velocity_deg_s(motion_.plane);
   const double eye_v = s.eye_velocity_deg_s(motion_.plane);
   const double encoder_slip = head + eye_v;
   const double slip = slip_hook
                           ? slip_hook(k, static_cast<int>(k / steps_per_trial_), s, encoder_slip)
                           : encoder_slip;
-  slip_history_.push_back(slip);
+  // Saccadic suppression: the slip of a quick phase does not teach.
+  slip_history_.push_back(marked ? 0.0 : slip);
   if (trace) {
     const double t_trial = static_cast<double>(k % steps_per_trial_) * step_s_;
     trace->t_s.push_back(t_trial);
@@ -216,6 +307,8 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
     trace->output_deg_s.push_back(cmd.output_deg_s);
     trace->io_ag_input.push_back(cmd.eps_ag);
     trace->io_ant_input.push_back(cmd.eps_ant);
+    trace->eye_pos_deg.push_back(eye_deg_);
+    trace->quick_phase.push_back(marked ? 1.0 : 0.0);
   }
 }
 
@@ -243,6 +336,8 @@ void VorLoop::run_realtime(long long end, TrialTrace* tr) {
     if (sp.enabled && gap_ms + config_.loop.step_ms > sp.rtgap_ms) level = 0;
     // Without the supervisor the network still cannot compute past the data it has.
     if (!sp.enabled && net_step_ >= robot_step_ + delay_steps_) level = 0;
+    // Sensed inputs: network step k reads the gyro sample of robot step k - 1 - delay.
+    if (!config_.loop.paper_inputs && net_step_ > robot_step_ + mf_delay_steps_) level = 0;
     if (now - last_sample_wall >= 0.01) {
       const double speed =
           static_cast<double>(net_step_ - last_sample_step) * step_s_ / (now - last_sample_wall);
@@ -288,7 +383,13 @@ TrialSummary VorLoop::run_trial(TrialTrace* trace) {
 
   TrialSummary s;
   s.trial = trial + 1;
-  vor_metrics(*tr, motion_.frequency_hz, &s.gain, &s.phase_deg, &s.mae_deg_s);
+  // Desaccaded: the metrics of the slow phase.
+  const TrialTrace slow = slow_phase(*tr);
+  vor_metrics(slow.t_s.size() >= 2 ? slow : *tr, motion_.frequency_hz, &s.gain, &s.phase_deg,
+              &s.mae_deg_s);
+  s.quick_phases = quick_phases_in_trial_;
+  quick_phases_in_trial_ = 0;
+  s.eye_limit_fraction = eye_limit_fraction(*tr, config_.loop.quick_phase.eye_limit_deg);
   const SpikeCounts& c = counts_for_trial(trial);
   const double seconds = static_cast<double>(steps_per_trial_) * step_s_;
   const double cells = 2.0 * network_.params().cells_per_group;

@@ -29,7 +29,9 @@
 #include "engine/head_backend.h"
 #include "engine/loop_clock.h"
 #include "engine/network.h"
+#include "engine/quick_phase.h"
 #include "engine/rt_supervisor.h"
+#include "engine/sensed_motion.h"
 #include "engine/vor_plant.h"
 
 namespace vorbench {
@@ -40,9 +42,17 @@ struct LoopParams {
   double step_ms = 2.0;                  // control period (the GC state step)
   double sensorimotor_delay_ms = 100.0;  // age of the error the IO receives (paper: 100 ms)
   double technological_delay_ms = 15.0;  // transport between robot and network (paper: 15 ms)
-  // The MF pattern encodes the head velocity this far ahead of the network's time (the pattern is
-  // generated from the known head motion, as in the paper; 0 = in phase).
-  double mf_lead_ms = 45.0;  // calibrated, see engine/calibration.h
+  // The paper's inputs (stimulus knowledge, off by default): the MF pattern generated from the
+  // scenario's analytic head motion mf_lead_ms ahead of the network's time, the granular clock
+  // running with the motion's period, and the decoder and the error normalisation scaled from
+  // the scenario's peak velocity. Off: everything the network receives is sensed
+  // (engine/sensed_motion.h): the gyro, delayed by the technological delay.
+  bool paper_inputs = false;
+  double mf_lead_ms = 45.0;  // paper inputs only; calibrated, see engine/calibration.h
+  // Sensed inputs: the MF signal is v + afferent_lead * dv/dt of the sensed head velocity.
+  double afferent_lead_ms = 60.0;  // calibrated, see engine/calibration.h
+  SensedMotionParams sensed;
+  QuickPhaseParams quick_phase;
   VorPlantParams plant;
 
   void validate() const;
@@ -63,6 +73,9 @@ struct ExperimentConfig {
 struct TrialTrace {
   std::vector<double> t_s, head_vel_deg_s, eye_vel_deg_s, error_deg_s, output_deg_s, io_ag_input,
       io_ant_input;
+  // Eye position and the quick-phase mark (1 during a quick phase and its settling time), empty
+  // in traces written before they were recorded.
+  std::vector<double> eye_pos_deg, quick_phase;
   void clear();
 };
 
@@ -72,6 +85,9 @@ struct TrialSummary {
   double cf_rate_hz = 0, pc_rate_hz = 0, vn_rate_hz = 0, mf_rate_hz = 0;
   double mean_pfpc_nS = 0, mean_mfvn_nS = 0;
   double wall_s = 0;
+  // gain, phase and MAE above are of the slow phase (quick phases removed, engine/quick_phase.h).
+  int quick_phases = 0;           // started in this trial
+  double eye_limit_fraction = 0;  // of the trial's samples with an eye at its joint limit
 };
 
 // First-harmonic fit at frequency f of samples y(t): returns the complex amplitude a such that
@@ -86,6 +102,12 @@ Harmonic fit_harmonic(const std::vector<double>& t_s, const std::vector<double>&
 // gain, phase in [0, 360) (180 = exact counter-rotation) and MAE (mean |head + eye|).
 void vor_metrics(const TrialTrace& trace, double frequency_hz, double* gain, double* phase_deg,
                  double* mae_deg_s);
+
+// The trace without its quick phases (the samples marked in quick_phase): what VOR analyses
+// call the desaccaded slow phase. A trace without marks is returned whole.
+TrialTrace slow_phase(const TrialTrace& trace);
+// Fraction of the trace's samples with the eye within 0.05 deg of +-limit_deg.
+double eye_limit_fraction(const TrialTrace& trace, double limit_deg);
 
 class VorLoop {
  public:
@@ -107,8 +129,9 @@ class VorLoop {
   bool realtime() const { return realtime_; }
   int trials_done() const { return trials_done_; }
   double steps_per_trial() const { return steps_per_trial_; }
-  // This scenario's normalisations (engine/calibration.h): the slip that gives a normalised
-  // error of 1, and eq. (2)'s alpha.
+  // The normalisations (engine/calibration.h) of the last network step: the slip that gives a
+  // normalised error of 1, and eq. (2)'s alpha (from the sensed motion, or with paper inputs
+  // from the scenario's peak).
   double error_full_scale_deg_s() const { return error_full_scale_deg_s_; }
   double decoder_alpha_deg_s_per_spike() const { return decoder_alpha_; }
 
@@ -155,6 +178,23 @@ class VorLoop {
   double wall_start_s_ = -1;  // realtime: clock_ at RT = 0
   double error_full_scale_deg_s_;
   double decoder_alpha_;  // eq. (2) alpha for this scenario's amplitude (engine/calibration.h)
+  // What the network receives from the sensed motion, one entry per robot step (the state at
+  // the end of that step): the MF signal, the granular state and the peak estimate.
+  struct SensedSample {
+    double mf_deg_s = 0;
+    int gc_state = 0;
+    double peak_deg_s = 0;
+  };
+  SensedMotion sensed_;
+  std::vector<SensedSample> sensed_history_;
+  long long mf_delay_steps_ = 0;  // the technological delay, in loop steps
+  double period_s_ = 0;           // paper inputs: the clock's period (the motion's)
+  bool native_clock_ = false;     // paper inputs with the paper's own period (states x state_ms)
+  void set_network_inputs(long long k, double slip, double* eps_ag, double* eps_ant);
+  QuickPhaseState quick_phase_;
+  double eye_deg_ = 0;                // the eye's position at the last robot step
+  long long quick_phase_settle_ = 0;  // steps of the current mark still to run
+  int quick_phases_in_trial_ = 0;
 };
 
 }  // namespace vorbench

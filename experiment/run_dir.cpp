@@ -32,10 +32,12 @@ const char* kTrialColumns[] = {"trial",      "mae_deg_s",    "gain",
                                "vn_rate_hz", "mean_pfpc_nS", "mean_mfvn_nS"};
 constexpr int kTrialColumnCount = 9;
 constexpr const char* kSlipColumn = "slip_flow_deg_s";
-const char* kTraceColumns[] = {"t_s",         "head_vel_deg_s",          "eye_vel_deg_s",
-                               "error_deg_s", "cerebellar_output_deg_s", "io_ag_input",
-                               "io_ant_input"};
-constexpr int kTraceColumnCount = 7;
+const char* kTraceColumns[] = {
+    "t_s",         "head_vel_deg_s", "eye_vel_deg_s", "error_deg_s", "cerebellar_output_deg_s",
+    "io_ag_input", "io_ant_input",   "eye_pos_deg",   "quick_phase"};
+constexpr int kTraceColumnCount = 9;
+// Traces written before eye position and quick phases were recorded have the first 7 columns.
+constexpr int kTraceColumnCountV1 = 7;
 
 std::string read_whole_file(const std::string& path) {
   if (!fs::is_regular_file(path))
@@ -202,11 +204,15 @@ std::string trace_csv(const TrialTrace& t) {
   os << joined(kTraceColumns, kTraceColumnCount) << "\n";
   // The network's columns are empty where nothing was measured (an imported session).
   auto network = [](double v) { return std::isfinite(v) ? format_number(v) : std::string(); };
+  auto at = [](const std::vector<double>& v, size_t k) {
+    return k < v.size() && std::isfinite(v[k]) ? format_number(v[k]) : std::string();
+  };
   for (size_t k = 0; k < t.t_s.size(); ++k)
     os << format_number(t.t_s[k]) << ',' << format_number(t.head_vel_deg_s[k]) << ','
        << format_number(t.eye_vel_deg_s[k]) << ',' << format_number(t.error_deg_s[k]) << ','
        << network(t.output_deg_s[k]) << ',' << network(t.io_ag_input[k]) << ','
-       << network(t.io_ant_input[k]) << '\n';
+       << network(t.io_ant_input[k]) << ',' << at(t.eye_pos_deg, k) << ',' << at(t.quick_phase, k)
+       << '\n';
   return os.str();
 }
 
@@ -571,22 +577,24 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
 TrialTrace read_trace(const std::string& path) {
   const auto lines = read_lines(path);
   const std::string expected = joined(kTraceColumns, kTraceColumnCount);
-  if (lines[0] != expected)
+  const std::string expected_v1 = joined(kTraceColumns, kTraceColumnCountV1);
+  if (lines[0] != expected && lines[0] != expected_v1)
     throw RunFileError(path, 1, "header is '" + lines[0] + "', expected '" + expected + "'");
+  const std::size_t n_columns = lines[0] == expected ? kTraceColumnCount : kTraceColumnCountV1;
   if (lines.size() < 3) throw RunFileError(path, 0, "fewer than two samples (truncated)");
   TrialTrace t;
-  std::vector<double>* columns[] = {&t.t_s,         &t.head_vel_deg_s, &t.eye_vel_deg_s,
-                                    &t.error_deg_s, &t.output_deg_s,   &t.io_ag_input,
-                                    &t.io_ant_input};
+  std::vector<double>* columns[] = {&t.t_s,          &t.head_vel_deg_s, &t.eye_vel_deg_s,
+                                    &t.error_deg_s,  &t.output_deg_s,   &t.io_ag_input,
+                                    &t.io_ant_input, &t.eye_pos_deg,    &t.quick_phase};
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const int line = static_cast<int>(i) + 1;
     const auto f = split_csv(lines[i]);
-    if (f.size() != kTraceColumnCount)
+    if (f.size() != n_columns)
       throw RunFileError(path, line,
                          std::to_string(f.size()) + " fields, expected " +
-                             std::to_string(kTraceColumnCount) + " (truncated or malformed line '" +
+                             std::to_string(n_columns) + " (truncated or malformed line '" +
                              lines[i] + "')");
-    for (int c = 0; c < kTraceColumnCount; ++c)
+    for (std::size_t c = 0; c < n_columns; ++c)
       columns[c]->push_back(parse_field(f[c], path, line, kTraceColumns[c], c >= 4));
     if (t.t_s.size() > 1 && t.t_s.back() <= t.t_s[t.t_s.size() - 2])
       throw RunFileError(path, line, "t_s must increase from row to row");

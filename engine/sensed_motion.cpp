@@ -1,0 +1,60 @@
+#include "engine/sensed_motion.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "common/param_registry.h"
+#include "common/validation.h"
+
+namespace vorbench {
+
+void SensedMotionParams::validate(const std::string& p) const { check_registered_ranges(*this, p); }
+
+void SensedMotionParams::register_params(ParamRegistry& r, const std::string& p) {
+  const char* kSrc = "choice, engine/sensed_motion.h";
+  r.add(p + "accel_filter_ms", &accel_filter_ms,
+        {0, 1000, "ms", kSrc, "low-pass time constant of the sensed head acceleration (0: none)"});
+  r.add(p + "gain_control_tau_s", &gain_control_tau_s,
+        {0.01, 1000, "s", kSrc,
+         "window of the running rms of the sensed head velocity and acceleration"});
+  r.add(p + "min_radius", &min_radius,
+        {0, 10, "", kSrc,
+         "normalised signal radius below which the sensed phase is held (the head is still)"});
+}
+
+SensedMotion::SensedMotion(const SensedMotionParams& p, double step) : params(p), step_s(step) {
+  params.validate();
+}
+
+void SensedMotion::update(double gyro_deg_s) {
+  // First sample: no derivative yet (the head starts at rest in every scenario).
+  const double raw_accel = samples_ > 0 ? (gyro_deg_s - velocity_) / step_s : 0.0;
+  const double tau_s = params.accel_filter_ms * 1e-3;
+  const double k_acc = tau_s > 0 ? 1.0 - std::exp(-step_s / tau_s) : 1.0;
+  acceleration_ += k_acc * (raw_accel - acceleration_);
+  velocity_ = gyro_deg_s;
+  ++samples_;
+  // Bias-corrected exponential window: the plain mean of the first samples until the window
+  // is full, then the exponential average.
+  const double k =
+      std::max(1.0 / static_cast<double>(samples_), step_s / params.gain_control_tau_s);
+  ms_velocity_ += k * (velocity_ * velocity_ - ms_velocity_);
+  ms_acceleration_ += k * (acceleration_ * acceleration_ - ms_acceleration_);
+  const double rv = rms_velocity_deg_s(), ra = rms_acceleration_deg_s2();
+  if (rv <= 0 || ra <= 0) return;
+  const double u = velocity_ / rv, w = acceleration_ / ra;
+  if (std::hypot(u, w) < params.min_radius) return;
+  // v = sin(wt), a = w cos(wt): normalised (sin, cos), angle atan2(sin, cos) = wt.
+  double ph = std::atan2(u, w);
+  if (ph < 0) ph += 2.0 * std::numbers::pi;
+  phase_ = ph;
+}
+
+double SensedMotion::rms_velocity_deg_s() const { return std::sqrt(ms_velocity_); }
+double SensedMotion::rms_acceleration_deg_s2() const { return std::sqrt(ms_acceleration_); }
+double SensedMotion::peak_velocity_estimate_deg_s() const {
+  return std::numbers::sqrt2 * rms_velocity_deg_s();
+}
+
+}  // namespace vorbench

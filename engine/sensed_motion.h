@@ -1,0 +1,65 @@
+// What the controller knows of the head's motion: only what a head senses. Each loop step the
+// gyro's head velocity about the plane's axis (the ideal gyro on the kinematic head, MuJoCo's
+// gyro sensor, the robot's IMU) enters `SensedMotion`, which derives from it, causally:
+//
+// - the head acceleration, the gyro's finite difference smoothed by a first-order low-pass
+//   (accel_filter_ms), as the vestibular afferents signal it;
+// - the mossy-fibre signal v + lead * a: semicircular-canal afferents encode head velocity plus a
+//   fraction of head acceleration, so that they lead head velocity by a phase growing with
+//   frequency (Fernandez & Goldberg 1971, J Neurophysiol 34:661; the irregular afferents lead by
+//   tens of degrees at 1 Hz). Here the lead stands in for the oculomotor plant's lag, which the
+//   MF-VN pathway cannot anticipate (docs/calibration.md);
+// - running mean squares of velocity and acceleration (exponential windows of gain_control_tau_s,
+//   bias-corrected so that the first samples already estimate them), the gain control of the
+//   input layer (Golgi-cell divisive inhibition: Mitchell & Silver 2003, Neuron 38:433);
+// - the motion's phase: the angle of the normalised vector (v / rms(v), a / rms(a)). For any
+//   sinusoid v = A sin(w t) it is w t, so that a granular layer indexed by it replays the same
+//   states at the same point of every cycle whatever the frequency (the paper's state generator
+//   assumed one period of 1 s); for other motions it is a smooth function of the current
+//   velocity and acceleration, the kind of basis an adaptive-filter cerebellum learns on
+//   (Fujita 1982, Biol Cybern 45:195; Dean et al. 2010, Nat Rev Neurosci 11:30);
+// - the head velocity's peak estimate sqrt(2) * rms(v), which the decoder and the error
+//   normalisation scale with (engine/calibration.h) instead of the scenario's peak.
+#pragma once
+
+#include <string>
+
+namespace vorbench {
+
+class ParamRegistry;
+
+struct SensedMotionParams {
+  double accel_filter_ms = 5.0;     // low-pass of the gyro's derivative
+  double gain_control_tau_s = 5.0;  // window of the running mean squares
+  // Below this normalised radius the phase is not updated (the head is still, or a signal too
+  // small to have a phase: the granular state is held).
+  double min_radius = 0.05;
+
+  void validate(const std::string& prefix = "sensed.") const;
+  void register_params(ParamRegistry& registry, const std::string& prefix);
+};
+
+struct SensedMotion {
+  explicit SensedMotion(const SensedMotionParams& params, double step_s);
+
+  // One gyro sample (deg/s) per loop step.
+  void update(double gyro_deg_s);
+
+  double velocity_deg_s() const { return velocity_; }
+  double acceleration_deg_s2() const { return acceleration_; }
+  double rms_velocity_deg_s() const;
+  double rms_acceleration_deg_s2() const;
+  double peak_velocity_estimate_deg_s() const;  // sqrt(2) rms(v)
+  double phase_rad() const { return phase_; }   // in [0, 2 pi)
+
+  SensedMotionParams params;
+  double step_s;
+
+ private:
+  long long samples_ = 0;
+  double velocity_ = 0, acceleration_ = 0;
+  double ms_velocity_ = 0, ms_acceleration_ = 0;
+  double phase_ = 0;
+};
+
+}  // namespace vorbench
