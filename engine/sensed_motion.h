@@ -29,8 +29,8 @@ namespace vorbench {
 class ParamRegistry;
 
 struct SensedMotionParams {
-  double accel_filter_ms = 5.0;     // low-pass of the gyro's derivative
-  double gain_control_tau_s = 5.0;  // window of the running mean squares
+  double accel_filter_ms = 5.0;      // low-pass of the gyro's derivative
+  double gain_control_tau_s = 20.0;  // window of the running mean squares (>> the slowest period)
   // Below this normalised radius the phase is not updated (the head is still, or a signal too
   // small to have a phase: the granular state is held).
   double min_radius = 0.05;

@@ -50,7 +50,8 @@ def load(compare_dir):
         run_dir = meta[side]["dir"]
         # A recorded session has no network: its output and IO-input columns may be empty.
         data[f"trace_{side}"] = vr.read_csv(os.path.join(run_dir, "trace_last.csv"),
-                                            vr.TRACE_COLUMNS[:4], vr.TRACE_COLUMNS[4:])
+                                            vr.TRACE_COLUMNS[:4],
+                                            vr.TRACE_COLUMNS[4:] + vr.TRACE_OPTIONAL_COLUMNS)
         if meta["a"]["network"] and meta["b"]["network"]:
             for synapse, shape in (("pfpc", vr.PFPC_SHAPE), ("mfvn", vr.MFVN_SHAPE)):
                 data[f"{synapse}_{side}"] = vr.read_weights(

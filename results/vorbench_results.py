@@ -19,6 +19,8 @@ TRIALS_COLUMNS = ["trial", "mae_deg_s", "gain", "phase_deg", "cf_rate_hz", "pc_r
 TRIALS_OPTIONAL = ["slip_flow_deg_s"]  # may be empty for trials without a measurement
 TRACE_COLUMNS = ["t_s", "head_vel_deg_s", "eye_vel_deg_s", "error_deg_s",
                  "cerebellar_output_deg_s", "io_ag_input", "io_ant_input"]
+# Written since quick phases (engine/quick_phase.h); absent in older traces and imported sessions.
+TRACE_OPTIONAL_COLUMNS = ["eye_pos_deg", "quick_phase"]
 SPIKE_COLUMNS = ["t_s", "population", "neuron"]
 POPULATIONS = {"MF": 100, "GC": 2000, "IO": 200, "PC": 200, "VN": 200}  # neurons per population
 REALTIME_COLUMNS = ["wall_s", "st_net_minus_rt_ms", "level", "speed"]
@@ -172,7 +174,7 @@ def read_trials(run_dir, expected_trials=None):
 
 
 def read_trace(path):
-    data = read_csv(path, TRACE_COLUMNS)
+    data = read_csv(path, TRACE_COLUMNS, optional=TRACE_OPTIONAL_COLUMNS)
     if np.any(np.diff(data["t_s"]) <= 0):
         raise RunDataError(f"{path}: t_s must increase from row to row")
     return data

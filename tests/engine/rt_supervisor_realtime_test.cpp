@@ -14,6 +14,8 @@ namespace {
 
 TEST(RtSupervisor, ARealtimeRunOnTheWallClockCompletesWithAConsistentLog) {
   ExperimentConfig config;
+  config.loop.paper_inputs =
+      true;  // the supervisor as the paper runs it (sensed: rt_supervisor_test)
   config.network.cells_per_group = 25;
   KinematicBackend head;
   VorLoop loop(config, {Plane::kHorizontal, 150.0, 1.0}, head, 1, true, 2);

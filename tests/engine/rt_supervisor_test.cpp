@@ -60,8 +60,12 @@ struct SimulatedRun {
   double elapsed_s = 0;  // simulated time from the first trial's start to the last's end
 };
 
-SimulatedRun simulated_run(const StepCost& cost, bool supervisor_on = true, int trials = 3) {
+SimulatedRun simulated_run(const StepCost& cost, bool supervisor_on = true, int trials = 3,
+                           bool paper_inputs = true) {
   ExperimentConfig config;
+  // The paper's inputs: the MF pattern needs no sensed data, so the network may run ahead of the
+  // robot by up to rtgap, which is what most tests here measure (sensed inputs: the last test).
+  config.loop.paper_inputs = paper_inputs;
   config.supervisor.enabled = supervisor_on;
   config.network.cells_per_group = 25;  // small: the network's real cost does not matter here
   KinematicBackend head;
@@ -310,6 +314,19 @@ TEST(RtSupervisor, TheLogIsConsistentWithTheRun) {
                         3);
   expect_consistent_log(simulated_run(burst_cost), 3);
   expect_consistent_log(simulated_run(sheddable_cost), 3);
+}
+
+// Sensed inputs: network step k reads the gyro sample of robot step k - 1 - 8 (the 15 ms
+// technological delay, rounded to 8 steps), so a fast network runs at most 8 steps (16 ms)
+// ahead of the robot's clock: it never reads a sample the head has not sent yet.
+TEST(RtSupervisor, WithSensedInputsTheNetworkWaitsForTheGyro) {
+  const SimulatedRun run =
+      simulated_run([](long long, const NetworkSwitches&) { return 0.65e-3; }, true, 2, false);
+  ASSERT_GT(run.steps.size(), 400u);
+  double largest = -1e9;
+  for (const StepRecord& r : run.steps) largest = std::max(largest, r.gap_ms);
+  EXPECT_LE(largest, 8 * kStepS * 1e3 + 1e-6);
+  EXPECT_GT(largest, 6 * kStepS * 1e3);  // and it does run ahead, up to that bound
 }
 
 }  // namespace

@@ -82,6 +82,7 @@ TEST(Calibration, DecoderAlphaFollowsTheAmplitudeUpToItsBound) {
 TEST(VorLoop, CerebellarOutputScalesWithTheScenariosDecoderAlpha) {
   auto output_of = [](double min_spikes_at_peak) {
     ExperimentConfig config;
+    config.loop.paper_inputs = true;  // alpha from the scenario's peak, fixed from the start
     config.network.pfpc_plasticity = false;
     config.network.mfvn_plasticity = false;
     config.network.mfvn_w_initial_nS = 0.3;  // MF drive, so that the VN fire
@@ -124,6 +125,52 @@ TEST(RtSupervisor, LevelsFollowTheThresholdsOfTableThree) {
   EXPECT_FALSE(s.generation);
   apply_contingency_level(1, &s);
   EXPECT_TRUE(s.learning && s.propagation && s.generation);
+}
+
+// With sensed inputs alpha and the error's full scale follow the gyro's running rms: after one
+// whole period of a 30 deg/s sinusoid the peak estimate sqrt(2) rms is 30 deg/s (the mean of
+// sin^2 over a period is 1/2), so alpha = 30 / 15 = 2 and the full scale max(0.1 x 30, 3) = 3.
+TEST(VorLoop, SensedInputsScaleTheDecoderFromTheGyro) {
+  ExperimentConfig config;
+  config.network.cells_per_group = 25;
+  KinematicBackend head;
+  VorLoop loop(config, {Plane::kHorizontal, 30.0, 1.0}, head, 1, false, 2);
+  loop.run_trial(nullptr);
+  EXPECT_NEAR(loop.decoder_alpha_deg_s_per_spike(), 2.0, 0.02);
+  EXPECT_NEAR(loop.error_full_scale_deg_s(), 3.0, 0.05);
+  ExperimentConfig big = config;
+  KinematicBackend head2;
+  VorLoop loop2(big, {Plane::kHorizontal, 150.0, 1.0}, head2, 1, false, 2);
+  loop2.run_trial(nullptr);
+  EXPECT_NEAR(loop2.decoder_alpha_deg_s_per_spike(), 4.0, 1e-9);  // the upper bound
+  EXPECT_NEAR(loop2.error_full_scale_deg_s(), 15.0, 0.15);
+}
+
+// The desaccaded metrics drop the marked samples; the limit fraction counts the eye at +-limit.
+TEST(VorMetrics, SlowPhaseDropsQuickPhasesAndLimitTimeIsCounted) {
+  TrialTrace tr;
+  for (int k = 0; k < 500; ++k) {
+    const double t = k * 0.002;
+    const double head = 100 * std::sin(2 * kPi * t);
+    const bool quick = k >= 100 && k < 120;
+    tr.t_s.push_back(t);
+    tr.head_vel_deg_s.push_back(head);
+    tr.eye_vel_deg_s.push_back(quick ? 500.0 : -head);
+    tr.error_deg_s.push_back(quick ? head + 500.0 : 0.0);
+    tr.output_deg_s.push_back(0);
+    tr.io_ag_input.push_back(0);
+    tr.io_ant_input.push_back(0);
+    tr.eye_pos_deg.push_back(k < 5 ? 30.0 : 0.0);
+    tr.quick_phase.push_back(quick ? 1.0 : 0.0);
+  }
+  const TrialTrace slow = slow_phase(tr);
+  ASSERT_EQ(slow.t_s.size(), 480u);
+  double gain, phase, mae;
+  vor_metrics(slow, 1.0, &gain, &phase, &mae);
+  EXPECT_NEAR(gain, 1.0, 1e-9);
+  EXPECT_NEAR(phase, 180.0, 1e-9);
+  EXPECT_EQ(mae, 0.0);
+  EXPECT_NEAR(eye_limit_fraction(tr, 30.0), 5.0 / 500.0, 1e-12);
 }
 
 }  // namespace
