@@ -185,7 +185,10 @@ void Network::step() {
   mf_now_.clear();
   teach_now_.clear();
   if (switches.generation) {
-    gc_.spikes_at(t, &gc_now_);
+    if (gc_state_ < 0)
+      gc_.spikes_at(t, &gc_now_);
+    else
+      gc_.spikes_of_state(t, gc_state_, &gc_now_);
     mf_.spikes(head_velocity_deg_s_, dt, &mf_now_);
     if (step_index_ % teaching_every_ == 0) teacher_.spikes(eps_ag_, eps_ant_, &teach_now_);
     busy_wait_us(injected_load.generation_us);
@@ -294,6 +297,7 @@ void Network::state_sections(std::vector<StateSection>* out) {
   f->value("head_velocity_deg_s", &head_velocity_deg_s_);
   f->value("eps_agonist", &eps_ag_);
   f->value("eps_antagonist", &eps_ant_);
+  f->value("gc_state", &gc_state_);
   // Spikes of the last step, delivered at the start of the next one.
   f->sequence("pc_spikes", &pc_spikes_);
   f->sequence("pc_spike_times_ms", &pc_times_);
