@@ -195,8 +195,9 @@ RealtimePass run_realtime_pass(const BenchOptions& o, bool supervisor_on) {
   }
   config.supervisor.enabled = supervisor_on;
   vorbench::KinematicBackend head;
-  vorbench::VorLoop loop(config, {vorbench::Plane::kHorizontal, 150.0, 1.0}, head, o.seed, true,
-                         o.trials);
+  vorbench::VorLoop loop(config,
+                         vorbench::HeadMotion::sinusoid(vorbench::Plane::kHorizontal, 150.0, 1.0),
+                         head, o.seed, true, o.trials);
   loop.network().injected_load = {0.0, o.learning_load_us, o.propagation_load_us, 0.0};
   RealtimePass r;
   const double cpu0 = process_cpu_s(), wall0 = wall_now_s();

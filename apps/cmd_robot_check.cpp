@@ -35,11 +35,9 @@ void check(const CheckArgs& args) {
   if (args.dt_ms <= 0 || args.seconds <= 0 || args.frequency_hz <= 0) {
     throw std::invalid_argument("--dt-ms, --seconds and --frequency must be positive");
   }
-  vorbench::HeadMotion motion;
-  motion.plane =
-      args.plane == "horizontal" ? vorbench::Plane::kHorizontal : vorbench::Plane::kVertical;
-  motion.peak_velocity_deg_s = args.peak_deg_s;
-  motion.frequency_hz = args.frequency_hz;
+  const vorbench::HeadMotion motion = vorbench::HeadMotion::sinusoid(
+      args.plane == "horizontal" ? vorbench::Plane::kHorizontal : vorbench::Plane::kVertical,
+      args.peak_deg_s, args.frequency_hz);
   vorbench::robot::YarpBackend backend(args.backend);
   const vorbench::HeadState s0 = backend.start(motion);
   std::cout << "robot-check: at start pose, neck " << s0.neck_deg[0] << " " << s0.neck_deg[1] << " "
@@ -66,7 +64,7 @@ void check(const CheckArgs& args) {
       const auto now = std::chrono::steady_clock::now();
       max_period = std::max(max_period, std::chrono::duration<double>(now - last).count());
       last = now;
-      if (s.t_s < 0.5 / motion.frequency_hz) continue;  // let the neck settle onto the sinusoid
+      if (s.t_s < 0.5 * motion.period_s()) continue;  // let the neck settle onto the sinusoid
       const double neck =
           motion.plane == vorbench::Plane::kHorizontal ? s.neck_deg[2] : s.neck_deg[0];
       neck_error_sq += std::pow(neck - motion.position_deg(s.t_s), 2);

@@ -13,25 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "engine/head_motion.h"
+
 namespace vorbench {
-
-enum class Plane { kHorizontal, kVertical };
-
-const char* plane_name(Plane plane);
-
-// The scenario's head motion: head angular velocity h(t) = peak * sin(2 pi f t) about the plane's
-// axis, so the head position is -peak / (2 pi f) * cos(2 pi f t): at t = 0 the head is at rest at
-// one extreme, which a real neck can reach slowly before the run begins.
-struct HeadMotion {
-  Plane plane = Plane::kHorizontal;
-  double peak_velocity_deg_s = 0.0;
-  double frequency_hz = 1.0;
-
-  double velocity_deg_s(double t_s) const;
-  double position_deg(double t_s) const;
-  double acceleration_deg_s2(double t_s) const;
-  double amplitude_deg() const;  // peak / (2 pi f)
-};
 
 // One reading of the head's sensors.
 struct HeadState {

@@ -56,59 +56,6 @@ void ExperimentConfig::register_params(ParamRegistry& r) {
   supervisor.register_params(r, "supervisor.");
 }
 
-void TrialTrace::clear() {
-  for (auto* v : {&t_s, &head_vel_deg_s, &eye_vel_deg_s, &error_deg_s, &output_deg_s, &io_ag_input,
-                  &io_ant_input})
-    v->clear();
-}
-
-double Harmonic::amplitude() const { return std::hypot(re, im); }
-double Harmonic::phase_rad() const { return std::atan2(im, re); }
-
-Harmonic fit_harmonic(const std::vector<double>& t, const std::vector<double>& y, double f) {
-  // Least squares of y = m + a cos(wt) + b sin(wt) over the samples (exact for whole periods,
-  // robust for partial ones).
-  const double w = 2.0 * std::numbers::pi * f;
-  double s[3][3] = {}, r[3] = {};
-  for (size_t k = 0; k < t.size(); ++k) {
-    const double basis[3] = {1.0, std::cos(w * t[k]), std::sin(w * t[k])};
-    for (int i = 0; i < 3; ++i) {
-      r[i] += basis[i] * y[k];
-      for (int j = 0; j < 3; ++j) s[i][j] += basis[i] * basis[j];
-    }
-  }
-  // Solve the 3x3 normal equations (Cramer's rule).
-  auto det3 = [](double m[3][3]) {
-    return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-           m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-           m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-  };
-  const double d = det3(s);
-  if (std::fabs(d) < 1e-300) return {};
-  double coef[3];
-  for (int c = 0; c < 3; ++c) {
-    double m[3][3];
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) m[i][j] = j == c ? r[i] : s[i][j];
-    coef[c] = det3(m) / d;
-  }
-  // a cos + b sin = Re((a - i b) e^{iwt}).
-  return {coef[1], -coef[2]};
-}
-
-void vor_metrics(const TrialTrace& tr, double f, double* gain, double* phase_deg, double* mae) {
-  const Harmonic h = fit_harmonic(tr.t_s, tr.head_vel_deg_s, f);
-  const Harmonic e = fit_harmonic(tr.t_s, tr.eye_vel_deg_s, f);
-  *gain = h.amplitude() > 0 ? e.amplitude() / h.amplitude() : 0.0;
-  double ph = (e.phase_rad() - h.phase_rad()) * 180.0 / std::numbers::pi;
-  ph = std::fmod(ph, 360.0);
-  if (ph < 0) ph += 360.0;
-  *phase_deg = ph;
-  double sum = 0;
-  for (double x : tr.error_deg_s) sum += std::fabs(x);
-  *mae = tr.error_deg_s.empty() ? 0.0 : sum / static_cast<double>(tr.error_deg_s.size());
-}
-
 namespace {
 double wall_now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -126,14 +73,15 @@ VorLoop::VorLoop(const ExperimentConfig& config, const HeadMotion& motion, HeadB
       step_s_(config.loop.step_ms * 1e-3),
       total_trials_(total_trials),
       clock_(clock ? clock : &steady_clock_) {
-  require_positive("frequency_hz", motion.frequency_hz);
-  require_positive("peak_velocity_deg_s", motion.peak_velocity_deg_s);
-  steps_per_trial_ = std::llround(1.0 / motion.frequency_hz / step_s_);
+  require_positive("trial_s", motion.trial_s());
+  require_positive("peak_velocity_deg_s", motion.peak_abs_velocity_deg_s());
+  steps_per_trial_ = std::llround(motion.trial_s() / step_s_);
   delay_steps_ = std::llround(config.loop.sensorimotor_delay_ms / config.loop.step_ms);
   const Calibration& cal = config.network.calibration;
-  error_full_scale_deg_s_ = std::max(cal.error_full_scale_fraction * motion.peak_velocity_deg_s,
-                                     cal.error_full_scale_min_deg_s);
-  decoder_alpha_ = cal.decoder_alpha_deg_s_per_spike(motion.peak_velocity_deg_s);
+  error_full_scale_deg_s_ =
+      std::max(cal.error_full_scale_fraction * motion.peak_abs_velocity_deg_s(),
+               cal.error_full_scale_min_deg_s);
+  decoder_alpha_ = cal.decoder_alpha_deg_s_per_spike(motion.peak_abs_velocity_deg_s());
   backend_.start(motion_);
 }
 
@@ -288,7 +236,12 @@ TrialSummary VorLoop::run_trial(TrialTrace* trace) {
 
   TrialSummary s;
   s.trial = trial + 1;
-  vor_metrics(*tr, motion_.frequency_hz, &s.gain, &s.phase_deg, &s.mae_deg_s);
+  const VorMeasures m = measure_trial(*tr, motion_.component_frequencies_hz());
+  s.gain = m.gain;
+  s.phase_deg = m.phase_deg;
+  s.mae_deg_s = m.mae_deg_s;
+  s.slip_ratio = m.slip_ratio;
+  s.components = m.components;
   const SpikeCounts& c = counts_for_trial(trial);
   const double seconds = static_cast<double>(steps_per_trial_) * step_s_;
   const double cells = 2.0 * network_.params().cells_per_group;

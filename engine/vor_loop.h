@@ -30,6 +30,7 @@
 #include "engine/loop_clock.h"
 #include "engine/network.h"
 #include "engine/rt_supervisor.h"
+#include "engine/vor_metrics.h"
 #include "engine/vor_plant.h"
 
 namespace vorbench {
@@ -59,33 +60,17 @@ struct ExperimentConfig {
   void register_params(ParamRegistry& registry);
 };
 
-// Per-step record of a trial (for trace_*.csv).
-struct TrialTrace {
-  std::vector<double> t_s, head_vel_deg_s, eye_vel_deg_s, error_deg_s, output_deg_s, io_ag_input,
-      io_ant_input;
-  void clear();
-};
-
 struct TrialSummary {
   int trial = 0;  // 1-based
   double mae_deg_s = 0, gain = 0, phase_deg = 0;
   double cf_rate_hz = 0, pc_rate_hz = 0, vn_rate_hz = 0, mf_rate_hz = 0;
   double mean_pfpc_nS = 0, mean_mfvn_nS = 0;
   double wall_s = 0;
+  // rms(head + eye) / rms(head), and gain and phase per sine of the motion (engine/vor_metrics.h;
+  // the first component's are gain and phase_deg).
+  double slip_ratio = 0;
+  std::vector<ComponentMetrics> components;
 };
-
-// First-harmonic fit at frequency f of samples y(t): returns the complex amplitude a such that
-// y ~ Re(a exp(i 2 pi f t)) + mean.
-struct Harmonic {
-  double re = 0, im = 0;
-  double amplitude() const;
-  double phase_rad() const;
-};
-Harmonic fit_harmonic(const std::vector<double>& t_s, const std::vector<double>& y,
-                      double frequency_hz);
-// gain, phase in [0, 360) (180 = exact counter-rotation) and MAE (mean |head + eye|).
-void vor_metrics(const TrialTrace& trace, double frequency_hz, double* gain, double* phase_deg,
-                 double* mae_deg_s);
 
 class VorLoop {
  public:
@@ -94,7 +79,7 @@ class VorLoop {
   VorLoop(const ExperimentConfig& config, const HeadMotion& motion, HeadBackend& backend,
           std::uint64_t seed, bool realtime, int total_trials, LoopClock* clock = nullptr);
 
-  // Runs the next trial (one period of the head motion); `trace` receives every step of it
+  // Runs the next trial (trial_s() of the head motion); `trace` receives every step of it
   // (times relative to the trial's start).
   TrialSummary run_trial(TrialTrace* trace);
 

@@ -263,6 +263,130 @@ constexpr double kCycleLengthTolerance = 0.1;
 // ... and its peak head velocity reaches this fraction of the scenario's peak.
 constexpr double kMinPeakFraction = 0.5;
 
+struct SessionHead {
+  Series state;
+  std::vector<Gap> gaps;
+  bool tx = true;
+  std::optional<DumperLog> command_log;
+  std::vector<double> head, eye;  // at state.t_s
+};
+
+// The session's head (and eye) velocity of `plane`: the folders found or given, their logs, the
+// stamps chosen, the joint velocities by central differences and, with an IMU folder, the head
+// velocity from the gyro. Fills r's folders, stamp, head-velocity source and notes.
+SessionHead read_session_head(const ImportOptions& o, Plane plane, ImportResult* r) {
+  SessionHead out;
+  {
+    std::array<bool, 3> used{};
+    for (int j = 0; j < 3; ++j) {
+      const int a = o.gyro_axis[j];
+      if (a < 0 || a > 2 || used[a] || (o.gyro_sign[j] != 1.0 && o.gyro_sign[j] != -1.0))
+        throw std::invalid_argument(
+            "--gyro-axes must be a permutation of 0 1 2 and --gyro-signs three of 1 or -1 (the "
+            "gyro axis and sign of the neck's pitch, roll and yaw rates; iCub head IMU: 1 0 2 and "
+            "1 -1 1)");
+      used[a] = true;
+    }
+  }
+
+  r->state_dir = o.state_dir;
+  r->imu_dir = o.imu_dir;
+  r->command_dir = o.command_dir;
+  if (!o.session_dir.empty()) {
+    if (!fs::is_directory(o.session_dir))
+      throw std::runtime_error(o.session_dir +
+                               ": not a directory (give the folder the dumper "
+                               "wrote, or the yarp backend's yarp_session)");
+    std::map<std::string, std::vector<std::string>> found;
+    for (const auto& dir : robot::find_dumper_folders(o.session_dir))
+      found[port_kind(dir)].push_back(dir);
+    const std::pair<const char*, std::string*> kinds[] = {
+        {"state", &r->state_dir}, {"imu", &r->imu_dir}, {"command", &r->command_dir}};
+    for (const auto& [kind, slot] : kinds) {
+      const auto& dirs = found[kind];
+      if (!slot->empty() || dirs.empty()) continue;
+      if (dirs.size() > 1) {
+        std::string list;
+        for (const auto& d : dirs) list += "\n  " + d;
+        throw std::runtime_error(o.session_dir + " holds " + std::to_string(dirs.size()) + " " +
+                                 kind +
+                                 " recordings (several sessions?); give the one to import "
+                                 "with --" +
+                                 kind + " DIR:" + list);
+      }
+      *slot = dirs.front();
+    }
+  }
+  if (r->state_dir.empty())
+    throw std::runtime_error(
+        (o.session_dir.empty() ? std::string("no session folder") : o.session_dir) +
+        ": no yarpdatadumper folder of a head's state:o (an info.log naming .../head/state:o); "
+        "give it with --state DIR");
+  if (!o.use_imu) r->imu_dir.clear();
+
+  const DumperLog state_log = robot::read_dumper_folder(r->state_dir);
+  std::optional<DumperLog> imu_log;
+  std::optional<DumperLog>& command_log = out.command_log;
+  if (!r->imu_dir.empty()) imu_log = robot::read_dumper_folder(r->imu_dir);
+  if (!r->command_dir.empty()) command_log = robot::read_dumper_folder(r->command_dir);
+  auto has_tx = [](const DumperLog& l) { return l.stamp != robot::DumperStamp::kRx; };
+  bool& tx = out.tx;
+  if (o.stamp == "tx") {
+    tx = true;
+  } else if (o.stamp == "rx") {
+    tx = false;
+  } else if (o.stamp == "auto") {
+    tx = has_tx(state_log) && (!imu_log || has_tx(*imu_log)) &&
+         (!command_log || has_tx(*command_log));
+  } else {
+    throw std::invalid_argument("--stamp must be tx, rx or auto, not '" + o.stamp + "'");
+  }
+  r->stamp = tx ? "tx" : "rx";
+
+  std::vector<Gap>& gaps = out.gaps;
+  out.state = read_series(state_log, tx, parse_state, &gaps, &r->notes);
+  const Series& state = out.state;
+  // Joint velocities by central differences (one-sided at the ends and at gaps).
+  const std::size_t n = state.t_s.size();
+  std::vector<double>& head = out.head;
+  std::vector<double>& eye = out.eye;
+  head.assign(n, 0.0);
+  eye.assign(n, 0.0);
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::size_t a = j == 0 || state.gap_after[j - 1] ? j : j - 1;
+    const std::size_t b = j + 1 == n || state.gap_after[j] ? j : j + 1;
+    const double dt = state.t_s[b] - state.t_s[a];
+    HeadState h;
+    if (a == b) {  // a lone sample between gaps: no velocity
+      head[j] = eye[j] = 0.0;
+      continue;
+    }
+    for (int i = 0; i < 3; ++i) {
+      h.neck_vel_deg_s[i] =
+          (state.values[b][robot::kNeckPitch + i] - state.values[a][robot::kNeckPitch + i]) / dt;
+      h.eyes_vel_deg_s[i] =
+          (state.values[b][robot::kEyesTilt + i] - state.values[a][robot::kEyesTilt + i]) / dt;
+    }
+    head[j] = h.head_velocity_deg_s(plane);
+    eye[j] = h.eye_velocity_deg_s(plane);
+  }
+  r->head_velocity_source = "encoders";
+  if (imu_log) {
+    const Series imu = read_series(*imu_log, tx, parse_imu, &gaps, &r->notes);
+    std::vector<double> rate(imu.t_s.size());
+    for (std::size_t j = 0; j < rate.size(); ++j) {
+      HeadState h;
+      // The head IMU's frame (options.gyro_axis / gyro_sign; default robot/icub_head.h's).
+      for (int i = 0; i < 3; ++i)
+        h.neck_vel_deg_s[i] = o.gyro_sign[i] * imu.values[j][o.gyro_axis[i]];
+      rate[j] = h.head_velocity_deg_s(plane);
+    }
+    for (std::size_t j = 0; j < n; ++j) head[j] = interpolate(imu.t_s, rate, state.t_s[j]);
+    r->head_velocity_source = "imu";
+  }
+  return out;
+}
+
 // The summary of an imported session: no network, no seed, the recording's own clock.
 RunSummary import_summary(const Scenario& sc, const ImportResult& r, const std::string& session) {
   RunSummary s = scenario_summary(sc);
@@ -292,110 +416,23 @@ ImportResult import_dumper_session(const ImportOptions& o) {
   const Scenario sc = load_scenario(o.scenario, o.scenarios_dir, registry);
   if (!(o.step_ms > 0)) throw std::invalid_argument("--step-ms must be > 0");
   if (o.out_dir.empty()) throw std::invalid_argument("an output directory (--out) is needed");
-  {
-    std::array<bool, 3> used{};
-    for (int j = 0; j < 3; ++j) {
-      const int a = o.gyro_axis[j];
-      if (a < 0 || a > 2 || used[a] || (o.gyro_sign[j] != 1.0 && o.gyro_sign[j] != -1.0))
-        throw std::invalid_argument(
-            "--gyro-axes must be a permutation of 0 1 2 and --gyro-signs three of 1 or -1 (the "
-            "gyro axis and sign of the neck's pitch, roll and yaw rates; iCub head IMU: 1 0 2 and "
-            "1 -1 1)");
-      used[a] = true;
-    }
-  }
-
-  r.state_dir = o.state_dir;
-  r.imu_dir = o.imu_dir;
-  r.command_dir = o.command_dir;
-  if (!o.session_dir.empty()) {
-    if (!fs::is_directory(o.session_dir))
-      throw std::runtime_error(o.session_dir +
-                               ": not a directory (give the folder the dumper "
-                               "wrote, or the yarp backend's yarp_session)");
-    std::map<std::string, std::vector<std::string>> found;
-    for (const auto& dir : robot::find_dumper_folders(o.session_dir))
-      found[port_kind(dir)].push_back(dir);
-    const std::pair<const char*, std::string*> kinds[] = {
-        {"state", &r.state_dir}, {"imu", &r.imu_dir}, {"command", &r.command_dir}};
-    for (const auto& [kind, slot] : kinds) {
-      const auto& dirs = found[kind];
-      if (!slot->empty() || dirs.empty()) continue;
-      if (dirs.size() > 1) {
-        std::string list;
-        for (const auto& d : dirs) list += "\n  " + d;
-        throw std::runtime_error(o.session_dir + " holds " + std::to_string(dirs.size()) + " " +
-                                 kind +
-                                 " recordings (several sessions?); give the one to import "
-                                 "with --" +
-                                 kind + " DIR:" + list);
-      }
-      *slot = dirs.front();
-    }
-  }
-  if (r.state_dir.empty())
-    throw std::runtime_error(
-        (o.session_dir.empty() ? std::string("no session folder") : o.session_dir) +
-        ": no yarpdatadumper folder of a head's state:o (an info.log naming .../head/state:o); "
-        "give it with --state DIR");
-  if (!o.use_imu) r.imu_dir.clear();
-
-  const DumperLog state_log = robot::read_dumper_folder(r.state_dir);
-  std::optional<DumperLog> imu_log, command_log;
-  if (!r.imu_dir.empty()) imu_log = robot::read_dumper_folder(r.imu_dir);
-  if (!r.command_dir.empty()) command_log = robot::read_dumper_folder(r.command_dir);
-  auto has_tx = [](const DumperLog& l) { return l.stamp != robot::DumperStamp::kRx; };
-  bool tx;
-  if (o.stamp == "tx") {
-    tx = true;
-  } else if (o.stamp == "rx") {
-    tx = false;
-  } else if (o.stamp == "auto") {
-    tx = has_tx(state_log) && (!imu_log || has_tx(*imu_log)) &&
-         (!command_log || has_tx(*command_log));
-  } else {
-    throw std::invalid_argument("--stamp must be tx, rx or auto, not '" + o.stamp + "'");
-  }
-  r.stamp = tx ? "tx" : "rx";
-
-  std::vector<Gap> gaps;
-  const Series state = read_series(state_log, tx, parse_state, &gaps, &r.notes);
-  // Joint velocities by central differences (one-sided at the ends and at gaps).
-  const std::size_t n = state.t_s.size();
-  std::vector<double> head(n), eye(n);
+  // Trials are cut at the head's cycles, so the scenario's motion must be one sinusoid.
+  const HeadMotion motion = sc.motion();
+  if (motion.kind != MotionKind::kSinusoid)
+    throw std::invalid_argument(sc.file + ": the scenario's motion is a " + motion.describe() +
+                                "; import cuts trials at the cycles of a sinusoid. Fix: import "
+                                "with a sinusoid scenario (peak_velocity_deg_s, frequency_hz)");
+  const double peak_deg_s = motion.sines.front().peak_velocity_deg_s;
+  const double frequency_hz = motion.sines.front().frequency_hz;
   const Plane plane = sc.plane;
-  for (std::size_t j = 0; j < n; ++j) {
-    const std::size_t a = j == 0 || state.gap_after[j - 1] ? j : j - 1;
-    const std::size_t b = j + 1 == n || state.gap_after[j] ? j : j + 1;
-    const double dt = state.t_s[b] - state.t_s[a];
-    HeadState h;
-    if (a == b) {  // a lone sample between gaps: no velocity
-      head[j] = eye[j] = 0.0;
-      continue;
-    }
-    for (int i = 0; i < 3; ++i) {
-      h.neck_vel_deg_s[i] =
-          (state.values[b][robot::kNeckPitch + i] - state.values[a][robot::kNeckPitch + i]) / dt;
-      h.eyes_vel_deg_s[i] =
-          (state.values[b][robot::kEyesTilt + i] - state.values[a][robot::kEyesTilt + i]) / dt;
-    }
-    head[j] = h.head_velocity_deg_s(plane);
-    eye[j] = h.eye_velocity_deg_s(plane);
-  }
-  r.head_velocity_source = "encoders";
-  if (imu_log) {
-    const Series imu = read_series(*imu_log, tx, parse_imu, &gaps, &r.notes);
-    std::vector<double> rate(imu.t_s.size());
-    for (std::size_t j = 0; j < rate.size(); ++j) {
-      HeadState h;
-      // The head IMU's frame (options.gyro_axis / gyro_sign; default robot/icub_head.h's).
-      for (int i = 0; i < 3; ++i)
-        h.neck_vel_deg_s[i] = o.gyro_sign[i] * imu.values[j][o.gyro_axis[i]];
-      rate[j] = h.head_velocity_deg_s(plane);
-    }
-    for (std::size_t j = 0; j < n; ++j) head[j] = interpolate(imu.t_s, rate, state.t_s[j]);
-    r.head_velocity_source = "imu";
-  }
+  const SessionHead session = read_session_head(o, plane, &r);
+  const Series& state = session.state;
+  const std::vector<double>& head = session.head;
+  const std::vector<double>& eye = session.eye;
+  const std::vector<Gap>& gaps = session.gaps;
+  const std::size_t n = state.t_s.size();
+  const bool tx = session.tx;
+  const std::optional<DumperLog>& command_log = session.command_log;
   std::vector<double> command_t, command_eye;
   if (command_log) {
     const Series cmd = read_series(*command_log, tx, parse_command, nullptr, &r.notes);
@@ -406,8 +443,8 @@ ImportResult import_dumper_session(const ImportOptions& o) {
   }
 
   const std::string state_data = (fs::path(r.state_dir) / "data.log").string();
-  const std::vector<double> starts = cycle_starts(state.t_s, head, sc.peak_velocity_deg_s);
-  const double period = 1.0 / sc.frequency_hz;
+  const std::vector<double> starts = cycle_starts(state.t_s, head, peak_deg_s);
+  const double period = 1.0 / frequency_hz;
   std::vector<std::pair<double, double>> cycles;
   for (std::size_t k = 0; k < starts.size(); ++k) {
     const double end = k + 1 < starts.size() ? starts[k + 1] : starts[k] + period;
@@ -439,11 +476,10 @@ ImportResult import_dumper_session(const ImportOptions& o) {
       for (std::size_t j = 0; j < n; ++j)
         if (state.t_s[j] >= starts[k] && state.t_s[j] < end)
           peak = std::max(peak, std::fabs(head[j]));
-      if (peak < kMinPeakFraction * sc.peak_velocity_deg_s)
+      if (peak < kMinPeakFraction * peak_deg_s)
         why = "has a peak head velocity of " + format_number(peak, 4) + " deg/s, below " +
               format_number(kMinPeakFraction * 100) + "% of the scenario's " +
-              format_number(sc.peak_velocity_deg_s) +
-              " deg/s (the head at rest, or another motion)";
+              format_number(peak_deg_s) + " deg/s (the head at rest, or another motion)";
     }
     if (!why.empty()) {
       r.notes.push_back(state_data + ": " + cycle + " " + why + ": not a trial of scenario " +
@@ -453,14 +489,13 @@ ImportResult import_dumper_session(const ImportOptions& o) {
     cycles.emplace_back(starts[k], end);
   }
   if (cycles.empty())
-    throw DumperError(state_data, 0,
-                      "no whole head cycle of the scenario found (the " +
-                          std::string(plane_name(plane)) +
-                          " head velocity never rises through zero to 10% of the scenario's " +
-                          format_number(sc.peak_velocity_deg_s) +
-                          " deg/s peak and back in one period, at more than " +
-                          format_number(kMinPeakFraction * 100) +
-                          "% of that peak); is this a recording of scenario " + sc.name + "?");
+    throw DumperError(
+        state_data, 0,
+        "no whole head cycle of the scenario found (the " + std::string(plane_name(plane)) +
+            " head velocity never rises through zero to 10% of the scenario's " +
+            format_number(peak_deg_s) + " deg/s peak and back in one period, at more than " +
+            format_number(kMinPeakFraction * 100) +
+            "% of that peak); is this a recording of scenario " + sc.name + "?");
 
   const double step_s = o.step_ms * 1e-3;
   TrialTrace first, last;
@@ -483,7 +518,8 @@ ImportResult import_dumper_session(const ImportOptions& o) {
     }
     TrialSummary s;
     s.trial = static_cast<int>(k) + 1;
-    vor_metrics(tr, sc.frequency_hz, &s.gain, &s.phase_deg, &s.mae_deg_s);
+    vor_metrics(tr, frequency_hz, &s.gain, &s.phase_deg, &s.mae_deg_s);
+    s.slip_ratio = slip_ratio(tr);
     s.cf_rate_hz = s.pc_rate_hz = s.vn_rate_hz = s.mf_rate_hz = NAN;
     s.mean_pfpc_nS = s.mean_mfvn_nS = NAN;
     r.trials.push_back(s);
@@ -500,6 +536,18 @@ ImportResult import_dumper_session(const ImportOptions& o) {
   files.write_trace(run_file::kTraceLast, last);
   files.finish(summary);
   return r;
+}
+
+std::vector<RecordedSample> read_session_head_velocity(const ImportOptions& options, Plane plane,
+                                                       std::string* source) {
+  ImportResult r;
+  const SessionHead session = read_session_head(options, plane, &r);
+  if (source) *source = r.head_velocity_source;
+  std::vector<RecordedSample> samples;
+  const double t0 = session.state.t_s.front();
+  for (std::size_t j = 0; j < session.head.size(); ++j)
+    samples.push_back({session.state.t_s[j] - t0, session.head[j]});
+  return samples;
 }
 
 }  // namespace vorbench::experiment

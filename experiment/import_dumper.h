@@ -63,6 +63,14 @@ struct ImportResult {
 };
 
 // Throws (robot::DumperError / std::runtime_error) with the file, line and fix on bad input.
+// The scenario's motion must be a sinusoid (trials are cut at its cycles).
 ImportResult import_dumper_session(const ImportOptions& options);
+
+// The head velocity of `plane` in a session, read exactly as import reads it (the same folders,
+// stamps and checks; session_dir, state_dir, imu_dir, use_imu, stamp and the gyro axes of
+// `options` count): from the neck joint's encoders, or from the gyro when use_imu and an IMU
+// folder is there (`source` says which: "encoders" or "imu"). Times from the first sample.
+std::vector<RecordedSample> read_session_head_velocity(const ImportOptions& options, Plane plane,
+                                                       std::string* source);
 
 }  // namespace vorbench::experiment

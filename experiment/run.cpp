@@ -31,8 +31,9 @@ RunSummary scenario_summary(const Scenario& sc) {
   RunSummary s;
   s.scenario = sc.name;
   s.plane = plane_name(sc.plane);
-  s.peak_velocity_deg_s = sc.peak_velocity_deg_s;
-  s.frequency_hz = sc.frequency_hz;
+  s.peak_velocity_deg_s = sc.summary_peak_velocity_deg_s();
+  s.frequency_hz = sc.summary_frequency_hz();
+  s.motion = motion_json(sc.motion());
   s.trials = sc.trials;
   s.seed = std::to_string(sc.seed);
   s.backend = sc.backend;
@@ -145,6 +146,9 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
   std::unique_ptr<HeadBackend> backend;
   std::optional<RunDirWriter> files;
   RunSummary summary;  // filled in as the run goes
+  // trials.csv's motion columns (slip ratio, per-component gain and phase): every motion but
+  // the sinusoid, whose trials.csv stays as it always was.
+  bool motion_columns = false;
   try {
     ExperimentConfig config;
     ParamRegistry registry = make_registry(&config);
@@ -156,6 +160,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     apply_overrides(sc, registry);
     config.validate();
     check_backend(sc, backend_names());  // before the run directory is touched
+    motion_columns = sc.motion().kind != MotionKind::kSinusoid;
 #if VORBENCH_WITH_VISION
     if (!o.video_trials.empty()) vision::select_video_trials(sc.trials, o.video_trials);  // throws
 #endif
@@ -216,7 +221,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       // Partial results survive an interrupted run.
-      if ((n + 1) % 25 == 0 || n + 1 == sc.trials) files->write_trials(rows, slips);
+      if ((n + 1) % 25 == 0 || n + 1 == sc.trials) files->write_trials(rows, slips, motion_columns);
       if (progress) progress(sc.name, n + 1, sc.trials, wall);
       if (o.on_trial)
         o.on_trial({sc.name, n + 1, sc.trials, rows.back(), trace,
@@ -225,12 +230,12 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     loop.stop();
     vision.finish();
     if (slips) {
-      files->write_trials(rows, slips);
+      files->write_trials(rows, slips, motion_columns);
       result.slip_flow_first = vision.slips().front();
       result.slip_flow_last = vision.slips().back();
     }
     result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double simulated_s = sc.trials / sc.frequency_hz;
+    const double simulated_s = sc.trials * loop.steps_per_trial() * config.loop.step_ms * 1e-3;
     result.realtime_factor = simulated_s / result.wall_s;
     result.first = rows.front();
     result.last = rows.back();
@@ -281,7 +286,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     // directory this run claimed).
     if (files) {
       try {
-        if (!rows.empty()) files->write_trials(rows, nullptr);
+        if (!rows.empty()) files->write_trials(rows, nullptr, motion_columns);
         RunSummary failed = summary;
         failed.trials_done = static_cast<int>(rows.size());
         if (result.interrupted_by)

@@ -32,6 +32,7 @@ const char* kTrialColumns[] = {"trial",      "mae_deg_s",    "gain",
                                "vn_rate_hz", "mean_pfpc_nS", "mean_mfvn_nS"};
 constexpr int kTrialColumnCount = 9;
 constexpr const char* kSlipColumn = "slip_flow_deg_s";
+constexpr const char* kSlipRatioColumn = "slip_ratio";
 const char* kTraceColumns[] = {"t_s",         "head_vel_deg_s",          "eye_vel_deg_s",
                                "error_deg_s", "cerebellar_output_deg_s", "io_ag_input",
                                "io_ant_input"};
@@ -181,17 +182,28 @@ std::string json_string(const std::string& s) {
   return out + "\"";
 }
 
-std::string trials_csv(const std::vector<TrialSummary>& rows, const std::vector<double>* slips) {
+std::string trials_csv(const std::vector<TrialSummary>& rows, const std::vector<double>* slips,
+                       bool motion_columns) {
   auto field = [](double v) { return std::isfinite(v) ? format_number(v) : std::string(); };
+  const std::size_t components =
+      motion_columns && !rows.empty() && rows.front().components.size() > 1
+          ? rows.front().components.size()
+          : 0;
   std::ostringstream os;
-  os << joined(kTrialColumns, kTrialColumnCount) << (slips ? std::string(",") + kSlipColumn : "")
-     << "\n";
+  os << joined(kTrialColumns, kTrialColumnCount) << (slips ? std::string(",") + kSlipColumn : "");
+  if (motion_columns) os << ',' << kSlipRatioColumn;
+  for (std::size_t c = 1; c <= components; ++c) os << ",gain_c" << c << ",phase_c" << c << "_deg";
+  os << "\n";
   for (size_t n = 0; n < rows.size(); ++n) {
     const auto& r = rows[n];
     os << r.trial << ',' << field(r.mae_deg_s) << ',' << field(r.gain) << ',' << field(r.phase_deg)
        << ',' << field(r.cf_rate_hz) << ',' << field(r.pc_rate_hz) << ',' << field(r.vn_rate_hz)
        << ',' << field(r.mean_pfpc_nS) << ',' << field(r.mean_mfvn_nS);
     if (slips) os << ',' << (n < slips->size() ? field((*slips)[n]) : std::string());
+    if (motion_columns) os << ',' << field(r.slip_ratio);
+    for (std::size_t c = 0; c < components; ++c)
+      os << ',' << (c < r.components.size() ? field(r.components[c].gain) : std::string()) << ','
+         << (c < r.components.size() ? field(r.components[c].phase_deg) : std::string());
     os << '\n';
   }
   return os.str();
@@ -228,6 +240,91 @@ const char* run_status_name(RunStatus status) {
   return "?";
 }
 
+std::string motion_json(const HeadMotion& m) {
+  std::ostringstream js;
+  js << "{\"kind\": " << json_string(motion_kind_name(m.kind))
+     << ", \"description\": " << json_string(m.describe());
+  double trial_s = NAN;
+  try {
+    trial_s = m.trial_s();
+  } catch (const std::invalid_argument&) {
+  }
+  const double period_s = m.period_s();
+  js << ", \"trial_s\": " << json_number(trial_s)
+     << ", \"period_s\": " << json_number(period_s > 0 ? period_s : NAN);
+  auto sines = [&](const char* name) {
+    js << ", \"" << name << "\": [";
+    for (std::size_t i = 0; i < m.sines.size(); ++i)
+      js << (i ? ", " : "")
+         << "{\"peak_velocity_deg_s\": " << json_number(m.sines[i].peak_velocity_deg_s)
+         << ", \"frequency_hz\": " << json_number(m.sines[i].frequency_hz)
+         << ", \"phase_deg\": " << json_number(m.sines[i].phase_deg) << "}";
+    js << "]";
+  };
+  switch (m.kind) {
+    case MotionKind::kSinusoid:
+    case MotionKind::kSumOfSines:
+      sines("components");
+      break;
+    case MotionKind::kTrapezoid:
+      js << ", \"segments\": [";
+      for (std::size_t i = 0; i < m.segments.size(); ++i)
+        js << (i ? ", " : "")
+           << "{\"velocity_deg_s\": " << json_number(m.segments[i].velocity_deg_s)
+           << ", \"ramp_s\": " << json_number(m.segments[i].ramp_s)
+           << ", \"hold_s\": " << json_number(m.segments[i].hold_s) << "}";
+      js << "]";
+      break;
+    case MotionKind::kNoise:
+      js << ", \"low_hz\": " << json_number(m.noise.low_hz)
+         << ", \"high_hz\": " << json_number(m.noise.high_hz)
+         << ", \"rms_velocity_deg_s\": " << json_number(m.noise.rms_velocity_deg_s)
+         << ", \"seed\": " << json_string(std::to_string(m.noise.seed))
+         << ", \"noise_period_s\": " << json_number(m.noise.period_s)
+         << ", \"frequencies\": " << m.sines.size();
+      break;
+    case MotionKind::kRecorded:
+      js << ", \"source\": " << json_string(m.source) << ", \"samples\": " << m.samples.size()
+         << ", \"duration_s\": " << json_number(m.samples.empty() ? NAN : m.samples.back().t_s);
+      break;
+  }
+  js << "}";
+  return js.str();
+}
+
+namespace {
+
+// A JSON value read back into the text json_number / json_string write (for objects summary.json
+// passes through, like "motion"): maps in their order, numbers by json_number.
+std::string node_json(const YAML::Node& n) {
+  std::string out;
+  if (n.IsMap()) {
+    out = "{";
+    bool first = true;
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      out += (first ? "" : ", ") + json_string(it->first.Scalar()) + ": " + node_json(it->second);
+      first = false;
+    }
+    return out + "}";
+  }
+  if (n.IsSequence()) {
+    out = "[";
+    for (std::size_t i = 0; i < n.size(); ++i) out += (i ? ", " : "") + node_json(n[i]);
+    return out + "]";
+  }
+  if (n.IsNull()) return "null";
+  const std::string text = n.Scalar();
+  if (n.Tag() != "!") {  // a plain scalar: a number or a literal
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (!text.empty() && *end == '\0') return json_number(v);
+    if (text == "true" || text == "false") return text;
+  }
+  return json_string(text);
+}
+
+}  // namespace
+
 std::string summary_json(const RunSummary& s) {
   std::ostringstream js;
   auto key = [&](const char* name) -> std::ostream& {
@@ -242,6 +339,7 @@ std::string summary_json(const RunSummary& s) {
   key("seed") << (s.seed.empty() ? "null" : s.seed);
   key("backend") << json_string(s.backend);
   key("realtime") << (s.realtime ? "true" : "false");
+  if (s.motion) key("motion") << *s.motion;
   if (s.source != "run" || !s.network) {
     key("source") << json_string(s.source);
     key("network") << (s.network ? "true" : "false");
@@ -489,6 +587,10 @@ RunSummary read_summary(const std::string& path) {
         s.overrides->emplace_back(k, in.string(it->second, "overrides." + k));
       }
     }
+    if (const YAML::Node n = root["motion"]) {
+      in.object(n, "motion");
+      s.motion = node_json(n);
+    }
     if (const YAML::Node n = root["imported_from"]) {
       in.object(n, "imported_from");
       auto text = [&](const char* key) {
@@ -524,18 +626,27 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
   const auto lines = read_lines(path);
   const auto header = split_csv(lines[0]);
   const std::string expected = joined(kTrialColumns, kTrialColumnCount);
-  bool slip = false;
   bool ok = header.size() >= kTrialColumnCount;
   for (int i = 0; ok && i < kTrialColumnCount; ++i) ok = header[i] == kTrialColumns[i];
-  if (ok && header.size() == kTrialColumnCount + 1) {
-    ok = header.back() == kSlipColumn;
-    slip = true;
-  } else if (header.size() > kTrialColumnCount + 1) {
-    ok = false;
+  // After the fixed columns: [slip_flow_deg_s] [slip_ratio [gain_c1,phase_c1_deg,...]].
+  std::size_t next = kTrialColumnCount;
+  const bool slip = ok && next < header.size() && header[next] == kSlipColumn;
+  if (slip) ++next;
+  const bool ratio = ok && next < header.size() && header[next] == kSlipRatioColumn;
+  const std::size_t ratio_at = next;
+  if (ratio) ++next;
+  std::size_t components = 0;
+  while (ok && ratio && next + 1 < header.size() &&
+         header[next] == "gain_c" + std::to_string(components + 1) &&
+         header[next + 1] == "phase_c" + std::to_string(components + 1) + "_deg") {
+    ++components;
+    next += 2;
   }
+  if (ok && next != header.size()) ok = false;
   if (!ok)
-    throw RunFileError(
-        path, 1, "header is '" + lines[0] + "', expected '" + expected + "[," + kSlipColumn + "]'");
+    throw RunFileError(path, 1,
+                       "header is '" + lines[0] + "', expected '" + expected + "[," + kSlipColumn +
+                           "][," + kSlipRatioColumn + "[,gain_c1,phase_c1_deg,...]]'");
   if (lines.size() < 2) throw RunFileError(path, 0, "no trials after the header (truncated)");
   std::vector<TrialRow> rows;
   for (std::size_t i = 1; i < lines.size(); ++i) {
@@ -562,6 +673,11 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
     for (int c = 0; c < 5; ++c)
       *network[c] = parse_field(f[4 + c], path, line, kTrialColumns[4 + c], true);
     if (slip) r.slip_flow_deg_s = parse_field(f[9], path, line, kSlipColumn, true);
+    if (ratio) r.slip_ratio = parse_field(f[ratio_at], path, line, kSlipRatioColumn, false);
+    for (std::size_t c = 0; c < components; ++c)
+      r.components.emplace_back(
+          parse_field(f[ratio_at + 1 + 2 * c], path, line, header[ratio_at + 1 + 2 * c], false),
+          parse_field(f[ratio_at + 2 + 2 * c], path, line, header[ratio_at + 2 + 2 * c], false));
     rows.push_back(r);
   }
   if (has_slip_column) *has_slip_column = slip;
@@ -840,8 +956,8 @@ void RunDirWriter::write_config(const std::string& yaml) const {
 }
 
 void RunDirWriter::write_trials(const std::vector<TrialSummary>& rows,
-                                const std::vector<double>* slips) const {
-  write_file_atomically(path(run_file::kTrials), trials_csv(rows, slips));
+                                const std::vector<double>* slips, bool motion_columns) const {
+  write_file_atomically(path(run_file::kTrials), trials_csv(rows, slips, motion_columns));
 }
 
 void RunDirWriter::write_trace(const char* file, const TrialTrace& trace) const {

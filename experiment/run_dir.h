@@ -67,9 +67,13 @@ class RunFileError : public std::runtime_error {
 std::string json_number(double v);
 std::string json_string(const std::string& s);
 
-// trials.csv; `slips` (mean |slip| by optical flow per trial, NaN when not measured) adds a last
-// column. A NaN network column (imported runs) is written as an empty field.
-std::string trials_csv(const std::vector<TrialSummary>& rows, const std::vector<double>* slips);
+// trials.csv; `slips` (mean |slip| by optical flow per trial, NaN when not measured) adds a
+// column. A NaN network column (imported runs) is written as an empty field. `motion_columns`
+// (a motion other than one sinusoid) appends slip_ratio, and for more than one sine component
+// gain_c1,phase_c1_deg,gain_c2,... (docs/run-directory.md); sinusoid runs leave them out, so
+// their trials.csv is what it always was.
+std::string trials_csv(const std::vector<TrialSummary>& rows, const std::vector<double>* slips,
+                       bool motion_columns = false);
 std::string trace_csv(const TrialTrace& trace);
 
 // A trial's metrics as summary.json states them (its "first" and "last").
@@ -108,6 +112,9 @@ struct RunSummary {
   std::optional<TrialMetrics> first, last;
   std::optional<double> realtime_factor, wall_s;
   std::optional<std::vector<double>> contingency_percent;  // empty: null (not a realtime run)
+  // The head motion as a JSON object ({"kind": ..., "description": ..., its parameters}), as
+  // motion_json() writes it and read_summary reads it back (absent in older runs).
+  std::optional<std::string> motion;
   std::optional<SlipFlow> slip_flow_deg_s;
   std::optional<std::string> error_source;
   std::optional<double> steps_within_rt_bounds;
@@ -124,10 +131,17 @@ struct RunSummary {
 // summary.json's text.
 std::string summary_json(const RunSummary& summary);
 
+// The head motion as summary.json's "motion" object: kind, describe(), trial_s, period_s (null
+// when it does not repeat) and the kind's parameters (components, segments, the noise's band,
+// rms, seed and period; a recording's source, samples and duration).
+std::string motion_json(const HeadMotion& motion);
+
 struct TrialRow {
   int trial = 0;
   double mae_deg_s = NAN, gain = NAN, phase_deg = NAN, cf_rate_hz = NAN, pc_rate_hz = NAN,
          vn_rate_hz = NAN, mean_pfpc_nS = NAN, mean_mfvn_nS = NAN, slip_flow_deg_s = NAN;
+  double slip_ratio = NAN;                            // motion columns (NaN: none)
+  std::vector<std::pair<double, double>> components;  // gain, phase_deg per sine (c1, c2, ...)
 };
 
 struct WeightMatrix {
@@ -189,7 +203,8 @@ class RunDirWriter {
   std::string path(const char* file) const;  // file: one of run_file::
 
   void write_config(const std::string& yaml) const;
-  void write_trials(const std::vector<TrialSummary>& rows, const std::vector<double>* slips) const;
+  void write_trials(const std::vector<TrialSummary>& rows, const std::vector<double>* slips,
+                    bool motion_columns = false) const;
   void write_trace(const char* file, const TrialTrace& trace) const;
   void write_spikes(const char* file, const std::vector<SpikeEvent>& events) const;
   void write_realtime(const SupervisorLog& log) const;

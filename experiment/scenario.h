@@ -4,15 +4,31 @@
 //
 //   name: h30                # [A-Za-z0-9_.-]{1,64}, not . or ..: names the output folder
 //   plane: horizontal        # horizontal: neck_yaw, eyes_version | vertical: neck_pitch, eyes_tilt
-//   peak_velocity_deg_s: 30  # head velocity amplitude, > 0
-//   frequency_hz: 1.0        # (0, 5]
-//   trials: 300              # 1 .. 100000 trials of one period each
+//   peak_velocity_deg_s: 30  # head velocity amplitude, > 0       } a sinusoid; or instead
+//   frequency_hz: 1.0        # (0, 5]                             } a motion: block (below)
+//   trials: 300              # 1 .. 100000 trials of one period (trial_s) each
 //   seed: 1                  # unsigned 64-bit
 //   backend: kinematic       # a backend name; the run checks it against the registered ones
 //   plasticity:              # optional nested maps: the flattened dotted keys
 //     pfpc: true             #   (plasticity.pfpc) must be in the ParamRegistry
 //
-// The head amplitude peak / (2 pi f) must fit the neck joint on both sides of zero (the head
+// Instead of peak_velocity_deg_s and frequency_hz, a `motion:` block gives any head motion of
+// engine/head_motion.h (docs in README's scenario section; examples in scenarios/motions/):
+//
+//   motion:
+//     type: sum_of_sines     # sinusoid | sum_of_sines | trapezoid | noise | recorded
+//     components:            # sinusoid: peak_velocity_deg_s, frequency_hz, phase_deg here
+//       - {peak_velocity_deg_s: 30, frequency_hz: 0.5}          # 0.05 .. 5 Hz
+//       - {peak_velocity_deg_s: 30, frequency_hz: 1.1, phase_deg: 90}
+//     trial_s: 10            # optional (0.2 .. 1000 s); default the period
+//   trapezoid: segments: [{velocity_deg_s, ramp_s, hold_s}, ...] repeating
+//   noise: low_hz, high_hz, rms_velocity_deg_s, seed (1), period_s (100)
+//   recorded: file (CSV t_s,velocity_deg_s, or a yarpdatadumper session folder, relative to the
+//             scenario's folder), format (csv | dumper; default by what file is), signal (joint |
+//             gyro, dumper only; default joint); trial_s required
+//
+// The whole trajectory's position (over trials x trial_s) must stay within the neck joint's
+// range. For the top-level sinusoid: the head amplitude peak / (2 pi f) must fit the neck joint on both sides of zero (the head
 // swings symmetrically): neck_yaw -45..45 deg (<= 45 deg), neck_pitch -30..22 deg (<= 22 deg).
 #pragma once
 
@@ -63,9 +79,20 @@ struct Scenario {
   int backend_line = 0;                     // and its line (0: none)
   std::string file;                         // the file it was loaded from
   std::vector<ScenarioOverride> overrides;  // in file order; a later --set of a key replaces it
+  // The motion: block, when there is one (it replaces peak_velocity_deg_s and frequency_hz).
+  bool has_motion_block = false;
+  HeadMotion motion_block;      // its plane is the scenario's (motion() sets it)
+  int motion_line = 0;          // the line of `motion:`
+  std::string recorded_file;    // recorded: the file or folder, resolved
+  std::string recorded_format;  // recorded: csv or dumper
+  std::string recorded_signal;  // recorded dumper session: joint or gyro
 
-  HeadMotion motion() const { return {plane, peak_velocity_deg_s, frequency_hz}; }
-  double head_amplitude_deg() const;  // peak / (2 pi f)
+  HeadMotion motion() const;
+  double head_amplitude_deg() const;  // peak / (2 pi f) of the top-level sinusoid
+  // What summary.json's peak_velocity_deg_s and frequency_hz say: the peak |velocity|, and the
+  // first sine's frequency (1 / trial_s for motions without sines).
+  double summary_peak_velocity_deg_s() const;
+  double summary_frequency_hz() const;
 };
 
 // Neck limits the head amplitude must fit in (iCub v2, docs/model.md#the-icub-head), deg.

@@ -585,15 +585,17 @@ HeadState YarpBackendImpl::start(const HeadMotion& motion) {
   abort_move_ = false;  // a stop() before this start was for the previous run
   const int axis = motion.plane == Plane::kHorizontal ? kNeckYaw : kNeckPitch;
   const double margin = options_.joint_limit_margin_deg;
-  for (double t_s : {0.0, 0.5 / motion.frequency_hz}) {
-    const double p = motion.position_deg(t_s);
+  // The position's extremes over what the motion repeats (or one trial): a scenario has checked
+  // the whole run against the neck's nominal range; this is the robot's own limits and margin.
+  const PositionExtent extent = motion.position_extent_deg(motion.span_s());
+  for (double p : {extent.min_deg, extent.max_deg}) {
     const JointLimits& lim = options_.joint_limits[axis];
     if (p < lim.min_deg + margin || p > lim.max_deg - margin) {
       throw std::invalid_argument(
           std::string("yarp backend: the head motion swings ") + kHeadJointNames[axis] + " to " +
           std::to_string(p) + " deg, outside its limits " + std::to_string(lim.min_deg) + ".." +
-          std::to_string(lim.max_deg) + " deg (less the margin); lower the peak velocity or " +
-          "raise the frequency");
+          std::to_string(lim.max_deg) + " deg (less the margin); lower the velocities of " +
+          motion.describe());
     }
   }
   if (!wait_for_state(Clock::time_point{}, options_.connect_timeout_s)) {

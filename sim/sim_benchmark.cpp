@@ -33,7 +33,7 @@ void print_sim_benchmark(std::ostream& out, const std::string& model_path) {
   {
     SimBackend backend(options);
     // The h150 scenario's motion with the eyes counter-rotating, 1 ms control steps.
-    backend.start(HeadMotion{Plane::kHorizontal, 150.0, 1.0});
+    backend.start(HeadMotion::sinusoid(Plane::kHorizontal, 150.0, 1.0));
     const int control_steps = 100000;
     const auto t0 = Clock::now();
     const double cpu0 = process_cpu_s();
@@ -55,7 +55,7 @@ void print_sim_benchmark(std::ostream& out, const std::string& model_path) {
     options.eye_width_px = size.first;
     options.eye_height_px = size.second;
     SimBackend backend(options);
-    backend.start(HeadMotion{Plane::kHorizontal, 150.0, 1.0});
+    backend.start(HeadMotion::sinusoid(Plane::kHorizontal, 150.0, 1.0));
     CameraFrame frame;
     const auto t_context = Clock::now();
     backend.capture(Camera::kLeftEye, &frame);  // makes the GL context

@@ -57,7 +57,7 @@ FlowCheckRow evaluate(FlowMethod method, const FlowCheckCase& c,
   FlowCheckRow row;
   row.method = method;
   row.plane = c.motion.plane;
-  row.peak_velocity_deg_s = c.motion.peak_velocity_deg_s;
+  row.peak_velocity_deg_s = c.motion.peak_abs_velocity_deg_s();
   std::vector<double> truth, measured, encoder, truth_with_encoder;
   double cross_sq = 0.0, seconds = 0.0;
   for (std::size_t i = 1; i < frames.size(); ++i) {
@@ -149,9 +149,7 @@ FlowCheckReport run_flow_check(const FlowCheckSource& source, const FlowCheckOpt
   for (Plane plane : options.planes) {
     for (double peak : options.peak_velocities_deg_s) {
       FlowCheckCase c;
-      c.motion.plane = plane;
-      c.motion.peak_velocity_deg_s = peak;
-      c.motion.frequency_hz = options.frequency_hz;
+      c.motion = HeadMotion::sinusoid(plane, peak, options.frequency_hz);
       c.fps = options.fps;
       c.width = options.width;
       c.height = options.height;

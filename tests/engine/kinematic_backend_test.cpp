@@ -10,7 +10,7 @@ namespace {
 
 TEST(KinematicBackend, NeckFollowsTheSinusoidAndEyesIntegrateCommands) {
   KinematicBackend head;
-  HeadMotion motion{Plane::kHorizontal, 150.0, 1.0};
+  HeadMotion motion = HeadMotion::sinusoid(Plane::kHorizontal, 150.0, 1.0);
   HeadState s = head.start(motion);
   EXPECT_NEAR(s.neck_deg[2], -150.0 / (2 * std::numbers::pi), 1e-12);
   const double dt = 0.002;
@@ -27,7 +27,7 @@ TEST(KinematicBackend, NeckFollowsTheSinusoidAndEyesIntegrateCommands) {
 
 TEST(KinematicBackend, EyesStopAtTheirJointLimits) {
   KinematicBackend head;
-  head.start({Plane::kVertical, 30.0, 1.0});
+  head.start(HeadMotion::sinusoid(Plane::kVertical, 30.0, 1.0));
   HeadState s;
   for (int k = 0; k < 100; ++k) s = head.step({0.0, 500.0}, 0.002);
   EXPECT_DOUBLE_EQ(s.eye_position_deg(Plane::kVertical), 30.0);

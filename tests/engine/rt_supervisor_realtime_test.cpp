@@ -16,7 +16,7 @@ TEST(RtSupervisor, ARealtimeRunOnTheWallClockCompletesWithAConsistentLog) {
   ExperimentConfig config;
   config.network.cells_per_group = 25;
   KinematicBackend head;
-  VorLoop loop(config, {Plane::kHorizontal, 150.0, 1.0}, head, 1, true, 2);
+  VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 150.0, 1.0), head, 1, true, 2);
   loop.network().injected_load = {0.0, 200.0, 100.0, 0.0};
   double trial_s = 0;
   const auto t0 = std::chrono::steady_clock::now();

@@ -66,7 +66,8 @@ SimulatedRun simulated_run(const StepCost& cost, bool supervisor_on = true, int 
   config.network.cells_per_group = 25;  // small: the network's real cost does not matter here
   KinematicBackend head;
   ManualClock clock(kStartS);
-  VorLoop loop(config, {Plane::kHorizontal, 150.0, 1.0}, head, 1, true, trials, &clock);
+  VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 150.0, 1.0), head, 1, true, trials,
+               &clock);
   SimulatedRun run;
   double last_pfpc = loop.network().pfpc().mean_weight();
   double last_mfvn = loop.network().mfvn().mean_weight();

@@ -56,7 +56,7 @@ TEST(VorLoop, WithoutPlasticityNothingIsLearned) {
   config.network.pfpc_plasticity = false;
   config.network.mfvn_plasticity = false;
   KinematicBackend head;
-  VorLoop loop(config, {Plane::kHorizontal, 150.0, 1.0}, head, 1, false, 10);
+  VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 150.0, 1.0), head, 1, false, 10);
   TrialSummary s;
   for (int n = 0; n < 10; ++n) s = loop.run_trial(nullptr);
   EXPECT_LE(s.gain, 0.1);
@@ -88,7 +88,7 @@ TEST(VorLoop, CerebellarOutputScalesWithTheScenariosDecoderAlpha) {
     config.network.calibration.teaching_w_nS = 0.0;
     config.network.calibration.decoder_min_spikes_at_peak = min_spikes_at_peak;
     KinematicBackend head;
-    VorLoop loop(config, {Plane::kHorizontal, 30.0, 1.0}, head, 1, false, 1);
+    VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 30.0, 1.0), head, 1, false, 1);
     EXPECT_DOUBLE_EQ(loop.decoder_alpha_deg_s_per_spike(), min_spikes_at_peak > 0 ? 2.0 : 4.0);
     TrialTrace trace;
     loop.run_trial(&trace);

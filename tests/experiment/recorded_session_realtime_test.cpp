@@ -26,7 +26,7 @@ TEST_F(RecordedSession, ImportedTrialsMatchTheLoopsOwnMeasurements) {
   test::LoopbackRobot loopback;
   std::vector<TrialSummary> loop_trials;
   std::vector<double> step_wall_s[3];  // when each robot step of each trial ran
-  const HeadMotion motion{Plane::kHorizontal, 30.0, 1.0};
+  const HeadMotion motion = HeadMotion::sinusoid(Plane::kHorizontal, 30.0, 1.0);
   ExperimentConfig config;
   {
     robot::YarpBackendOptions bo;
@@ -71,7 +71,7 @@ TEST_F(RecordedSession, ImportedTrialsMatchTheLoopsOwnMeasurements) {
       max_late_s[k] = std::max(max_late_s[k], late);
     }
   }
-  const double f = motion.frequency_hz;
+  const double f = motion.sines.front().frequency_hz;
   for (std::size_t k = 0; k < std::min<std::size_t>(r.trials.size(), 3); ++k) {
     const TrialSummary& a = loop_trials[k];
     const TrialSummary& b = r.trials[k];
@@ -82,7 +82,7 @@ TEST_F(RecordedSession, ImportedTrialsMatchTheLoopsOwnMeasurements) {
     // A sample taken d late differs by at most |d slip/dt| d, the slip's rate being at most
     // 2 pi f (head + eye amplitude).
     const double slip_rate =
-        2.0 * std::numbers::pi * f * motion.peak_velocity_deg_s * (1.0 + a.gain);
+        2.0 * std::numbers::pi * f * motion.sines.front().peak_velocity_deg_s * (1.0 + a.gain);
     EXPECT_NEAR(b.mae_deg_s, a.mae_deg_s, 1.0 + slip_rate * mean_late_s[k]) << where;
     if (std::min(a.gain, b.gain) >= kMinGainForPhase) {
       // Samples placed up to d from their time shift the fitted phase by up to 360 f d.

@@ -129,7 +129,7 @@ TEST_F(ScenarioFiles, ANameOrAPathFindsTheFile) {
   const Scenario by_path =
       load_scenario(kScenariosDir + "/v60.yaml", "/nonexistent", params_.registry);
   EXPECT_EQ(by_path.name, "v60");
-  EXPECT_EQ(by_path.motion().amplitude_deg(), 60.0 / (2 * std::numbers::pi));
+  EXPECT_EQ(-by_path.motion().position_deg(0.0), 60.0 / (2 * std::numbers::pi));
   try {
     load_scenario("h31", kScenariosDir, params_.registry);
     ADD_FAILURE();

@@ -87,7 +87,7 @@ class StartPoseMove : public ::testing::Test {
                                        const std::string& expected) {
     std::string error;
     HeadMotion motion;
-    motion.peak_velocity_deg_s = 10.0;
+    motion.sines.front().peak_velocity_deg_s = 10.0;
     std::thread starter([&] {
       try {
         backend_->start(motion);

@@ -122,7 +122,7 @@ TEST_F(DumperTest, TheYarpBackendRecordsItsSessionInTheDumperLayout) {
     bo.record_dir = root().string();
     YarpBackend backend(bo);
     HeadMotion motion;
-    motion.peak_velocity_deg_s = 10.0;
+    motion.sines.front().peak_velocity_deg_s = 10.0;
     backend.start(motion);
     EyeVelocityCommand c;
     c.version_deg_s = 5.0;

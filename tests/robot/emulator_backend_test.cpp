@@ -45,7 +45,7 @@ std::unique_ptr<HeadEmulator> started_emulator(KinematicBackend& head, const Nam
 
 HeadMotion slow_motion() {
   HeadMotion motion;
-  motion.peak_velocity_deg_s = 10.0;
+  motion.sines.front().peak_velocity_deg_s = 10.0;
   return motion;
 }
 
@@ -190,8 +190,8 @@ TEST(YarpBackend, DrivesTheEmulatedHeadAndRestoresModes) {
   YarpBackend backend(backend_options(ns));
   HeadMotion motion;
   motion.plane = Plane::kHorizontal;
-  motion.peak_velocity_deg_s = 30.0;
-  motion.frequency_hz = 1.0;
+  motion.sines.front().peak_velocity_deg_s = 30.0;
+  motion.sines.front().frequency_hz = 1.0;
   const HeadState s0 = backend.start(motion);
   EXPECT_NEAR(s0.neck_deg[2], motion.position_deg(0), 1.0);
   EXPECT_NEAR(s0.eyes_deg[1], 0.0, 1.0);

@@ -17,7 +17,7 @@ TEST(SimDynamics, NeckTracksTheScenarioSinusoid) {
   };
   for (const Case c : {Case{Plane::kHorizontal, 150.0}, Case{Plane::kVertical, 90.0},
                        Case{Plane::kVertical, 150.0}}) {
-    const HeadMotion motion{c.plane, c.peak_deg_s, 1.0};
+    const HeadMotion motion = HeadMotion::sinusoid(c.plane, c.peak_deg_s, 1.0);
     HeadState s = backend.start(motion);
     const int axis = c.plane == Plane::kHorizontal ? 2 : 0;
     EXPECT_NEAR(s.neck_deg[axis], motion.position_deg(0.0), 1e-9);
@@ -41,7 +41,7 @@ TEST(SimDynamics, NeckTracksTheScenarioSinusoid) {
 
 TEST(SimDynamics, EyesTrackVelocityCommands) {
   SimBackend backend{SimBackendOptions{}};
-  HeadState s = backend.start(HeadMotion{Plane::kHorizontal, 0.0, 1.0});
+  HeadState s = backend.start(HeadMotion::sinusoid(Plane::kHorizontal, 0.0, 1.0));
   // Piecewise-constant commands (deg/s): version, tilt; the integral is the expected position.
   const EyeVelocityCommand phases[] = {{50, 0}, {-80, 30}, {0, -60}, {120, 10}};
   double version_deg = 0, tilt_deg = 0;
@@ -67,7 +67,7 @@ TEST(SimDynamics, EyeJointAndVelocityLimitsHold) {
   SimBackendOptions options;
   options.eye_velocity_max_deg_s = 200.0;
   SimBackend backend{options};
-  HeadState s = backend.start(HeadMotion{Plane::kHorizontal, 0.0, 1.0});
+  HeadState s = backend.start(HeadMotion::sinusoid(Plane::kHorizontal, 0.0, 1.0));
   double max_speed = 0, max_version = 0, min_tilt = 0;
   for (int i = 0; i < 400; ++i) {
     s = backend.step({900.0, -900.0}, 0.001);
@@ -88,7 +88,7 @@ TEST(SimDynamics, EyeJointAndVelocityLimitsHold) {
 
 TEST(SimDynamics, StopHoldsTheNeckAndTheEyes) {
   SimBackend backend{SimBackendOptions{}};
-  backend.start(HeadMotion{Plane::kHorizontal, 150.0, 1.0});
+  backend.start(HeadMotion::sinusoid(Plane::kHorizontal, 150.0, 1.0));
   HeadState s;
   for (int i = 0; i < 250; ++i) s = backend.step({-40.0, 0.0}, 0.001);
   backend.stop();
@@ -105,7 +105,7 @@ TEST(SimDynamics, SameInputsSameStates) {
   auto run = [] {
     SimBackend backend{SimBackendOptions{}};
     std::vector<double> trace;
-    HeadState s = backend.start(HeadMotion{Plane::kVertical, 90.0, 1.0});
+    HeadState s = backend.start(HeadMotion::sinusoid(Plane::kVertical, 90.0, 1.0));
     for (int i = 0; i < 500; ++i) {
       s = backend.step({10.0 * std::sin(i * 0.01), -0.8 * s.head_velocity_deg_s(Plane::kVertical)},
                        0.002);

@@ -9,7 +9,7 @@ namespace {
 void BM_PhysicsStep(benchmark::State& state) {
   vorbench::sim::SimBackend backend{vorbench::sim::SimBackendOptions{}};
   vorbench::HeadState s =
-      backend.start(vorbench::HeadMotion{vorbench::Plane::kHorizontal, 150.0, 1.0});
+      backend.start(vorbench::HeadMotion::sinusoid(vorbench::Plane::kHorizontal, 150.0, 1.0));
   for (auto _ : state) {
     s = backend.step({-s.head_velocity_deg_s(vorbench::Plane::kHorizontal), 0.0}, 0.001);
     benchmark::DoNotOptimize(s);
@@ -23,7 +23,7 @@ void BM_RenderEye(benchmark::State& state) {
   options.eye_width_px = static_cast<int>(state.range(0));
   options.eye_height_px = static_cast<int>(state.range(0) * 3 / 4);
   vorbench::sim::SimBackend backend{options};
-  backend.start(vorbench::HeadMotion{vorbench::Plane::kHorizontal, 150.0, 1.0});
+  backend.start(vorbench::HeadMotion::sinusoid(vorbench::Plane::kHorizontal, 150.0, 1.0));
   vorbench::CameraFrame frame;
   backend.capture(vorbench::Camera::kLeftEye, &frame);  // GL context outside the timing
   for (auto _ : state) {

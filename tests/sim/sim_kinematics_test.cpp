@@ -68,7 +68,7 @@ TEST_F(SimKinematics, SlipIsHeadPlusEyeVelocityInBothPlanes) {
   // by MuJoCo about the world axis (horizontal: positive = to the right = about -z; vertical:
   // positive = up = about +y, the iCub root frame's y pointing right).
   for (const Plane plane : {Plane::kHorizontal, Plane::kVertical}) {
-    backend_.start(HeadMotion{plane, 100.0, 1.0});
+    backend_.start(HeadMotion::sinusoid(plane, 100.0, 1.0));
     HeadState s;
     EyeVelocityCommand command;
     for (int i = 0; i < 300; ++i) {
@@ -92,7 +92,7 @@ TEST_F(SimKinematics, SlipIsHeadPlusEyeVelocityInBothPlanes) {
 
 TEST_F(SimKinematics, GyroMeasuresTheHeadVelocityInTheEngineConvention) {
   for (const Plane plane : {Plane::kHorizontal, Plane::kVertical}) {
-    backend_.start(HeadMotion{plane, 150.0, 1.0});
+    backend_.start(HeadMotion::sinusoid(plane, 150.0, 1.0));
     const int axis = plane == Plane::kHorizontal ? 2 : 0;
     double max_error = 0, max_speed = 0;
     for (int i = 0; i < 500; ++i) {
@@ -119,7 +119,7 @@ TEST(SimBackendInput, BadInputGetsClearErrors) {
   EXPECT_THROW(SimBackend{bad_dt}, SimError);
 
   SimBackend backend{SimBackendOptions{}};
-  backend.start(HeadMotion{Plane::kHorizontal, 50.0, 1.0});
+  backend.start(HeadMotion::sinusoid(Plane::kHorizontal, 50.0, 1.0));
   EXPECT_THROW(backend.step({}, 0.0015), std::invalid_argument);
   EXPECT_NO_THROW(backend.step({}, 0.003));
   EXPECT_NEAR(backend.time_s(), 0.003, 1e-12);

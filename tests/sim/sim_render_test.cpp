@@ -210,7 +210,7 @@ TEST(SimRender, NeckYawOfTenDegreesShiftsTheImageByFTanTheta) {
 TEST(SimRender, SameInputsSameFrames) {
   auto run = [] {
     SimBackend backend{SimBackendOptions{}};
-    HeadState s = backend.start(HeadMotion{Plane::kHorizontal, 150.0, 1.0});
+    HeadState s = backend.start(HeadMotion::sinusoid(Plane::kHorizontal, 150.0, 1.0));
     std::vector<std::uint8_t> bytes;
     CameraFrame frame;
     for (int k = 0; k < 4; ++k) {

@@ -131,7 +131,7 @@ TEST(FlowCheck, HeadBackendSourceTakesTruthFromTheCameraPose) {
       Eigen::Vector3d(0, 0, scene.distance_m()), Eigen::Vector3d::UnitZ());
   FlowCheckCase c;
   c.motion.plane = Plane::kVertical;
-  c.motion.peak_velocity_deg_s = 150.0;
+  c.motion.sines.front().peak_velocity_deg_s = 150.0;
   const std::vector<FlowCheckFrame> frames = source(c);
   ASSERT_EQ(frames.size(), 31u);
   // The same motion rendered directly: same truth (rotation plus the eye's translation).

@@ -19,7 +19,7 @@ const testing::SyntheticSequence& yaw_sequence() {
   static const testing::NoisePlaneScene kScene(5);
   static const testing::SyntheticSequence kSequence = [] {
     HeadMotion motion;
-    motion.peak_velocity_deg_s = 150.0;
+    motion.sines.front().peak_velocity_deg_s = 150.0;
     return testing::render_head_motion(
         kScene, testing::PinholeCamera{}, testing::head_axis(Plane::kHorizontal),
         testing::kNeckPivot, [motion](double t) { return motion.position_deg(t); },

@@ -38,7 +38,7 @@ const SyntheticSequence& head_sequence(Plane plane, double peak_deg_s, bool neck
   if (it == cache.end()) {
     HeadMotion motion;
     motion.plane = plane;
-    motion.peak_velocity_deg_s = peak_deg_s;
+    motion.sines.front().peak_velocity_deg_s = peak_deg_s;
     auto head = [motion](double t) { return motion.position_deg(t); };
     auto eye = [motion, eyes](double t) {
       return eyes == Eyes::kCounterRotating ? -motion.position_deg(t) : 0.0;
