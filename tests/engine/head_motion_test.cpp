@@ -230,7 +230,8 @@ TEST(VorMetrics, PerComponentGainAndPhaseAndSlipRatio) {
   for (int k = 0; k < 5000; ++k) {
     const double t = k * 0.002;
     const double h = m.velocity_deg_s(t);
-    const double e = -(0.5 * 30 * std::sin(2 * kPi * 0.5 * t) + 0.8 * 30 * std::sin(2 * kPi * 1.1 * t));
+    const double e =
+        -(0.5 * 30 * std::sin(2 * kPi * 0.5 * t) + 0.8 * 30 * std::sin(2 * kPi * 1.1 * t));
     tr.t_s.push_back(t);
     tr.head_vel_deg_s.push_back(h);
     tr.eye_vel_deg_s.push_back(e);

@@ -1,4 +1,4 @@
-set(VORBENCH_EXPERIMENT_TESTS scenario_test.cpp compare_test.cpp run_dir_test.cpp
+set(VORBENCH_EXPERIMENT_TESTS scenario_test.cpp motion_scenario_test.cpp compare_test.cpp run_dir_test.cpp
                               live_view_test.cpp)
 if(TARGET vorbench_robot)
   list(APPEND VORBENCH_EXPERIMENT_TESTS import_test.cpp)  # the yarpdatadumper format is robot/'s
