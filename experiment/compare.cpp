@@ -30,8 +30,8 @@ std::string pm(const DiffStats& s) { return s.n > 0 ? num(s.mean) + " ± " + num
 std::string describe_run(const RunData& r) {
   const RunSummary& s = r.summary;
   std::ostringstream os;
-  os << s.scenario << " (" << s.plane << ", " << num(s.peak_velocity_deg_s) << " deg/s at "
-     << num(s.frequency_hz) << " Hz), " << (s.backend.empty() ? "?" : s.backend) << " backend";
+  os << s.scenario << " (" << motion_description(s) << "), "
+     << (s.backend.empty() ? "?" : s.backend) << " backend";
   if (s.source != "run") os << ", recorded session (" << s.source << ")";
   if (!s.seed.empty()) os << ", seed " << s.seed;
   os << ", " << r.trials.size() << " trials" << (s.realtime ? ", realtime" : "") << ", schema "
@@ -178,6 +178,7 @@ std::string run_json(const RunData& r) {
          ", \"plane\": " + json_string(s.plane) +
          ", \"peak_velocity_deg_s\": " + json_number(s.peak_velocity_deg_s) +
          ", \"frequency_hz\": " + json_number(s.frequency_hz) +
+         ", \"motion\": " + (s.motion ? *s.motion : std::string("null")) +
          ", \"trials\": " + std::to_string(r.trials.size()) +
          ", \"network\": " + (s.network ? "true" : "false") +
          ", \"schema_version\": " + std::to_string(s.schema_version) + "}";
@@ -320,9 +321,12 @@ Comparison compare_runs(const RunData& a, const RunData& b, const CompareOptions
   c.b = b;
   const RunSummary& sa = a.summary;
   const RunSummary& sb = b.summary;
-  const bool same_motion = sa.plane == sb.plane &&
-                           std::fabs(sa.frequency_hz - sb.frequency_hz) < 1e-9 &&
-                           std::fabs(sa.peak_velocity_deg_s - sb.peak_velocity_deg_s) < 1e-9;
+  const bool same_motion =
+      sa.plane == sb.plane && std::fabs(sa.frequency_hz - sb.frequency_hz) < 1e-9 &&
+      std::fabs(sa.peak_velocity_deg_s - sb.peak_velocity_deg_s) < 1e-9 &&
+      // Runs before the motion object (and imports) have none: the
+      // sinusoid above says it all.
+      (!sa.motion || !sb.motion || motion_description(sa) == motion_description(sb));
   if (sa.scenario != sb.scenario || !same_motion) {
     const std::string msg = a.dir + " is scenario " + describe_run(a) + ", but " + b.dir +
                             " is scenario " + describe_run(b) +

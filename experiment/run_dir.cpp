@@ -325,6 +325,19 @@ std::string node_json(const YAML::Node& n) {
 
 }  // namespace
 
+std::string motion_description(const RunSummary& s) {
+  if (s.motion) {
+    try {
+      const YAML::Node n = YAML::Load(*s.motion);
+      if (n.IsMap() && n["description"] && n["description"].IsScalar())
+        return n["description"].Scalar();
+    } catch (const YAML::Exception&) {
+    }
+  }
+  return s.plane + " sinusoid " + format_number(s.peak_velocity_deg_s, 6) + " deg/s at " +
+         format_number(s.frequency_hz, 6) + " Hz";
+}
+
 std::string summary_json(const RunSummary& s) {
   std::ostringstream js;
   auto key = [&](const char* name) -> std::ostream& {
@@ -339,7 +352,6 @@ std::string summary_json(const RunSummary& s) {
   key("seed") << (s.seed.empty() ? "null" : s.seed);
   key("backend") << json_string(s.backend);
   key("realtime") << (s.realtime ? "true" : "false");
-  if (s.motion) key("motion") << *s.motion;
   if (s.source != "run" || !s.network) {
     key("source") << json_string(s.source);
     key("network") << (s.network ? "true" : "false");
@@ -391,6 +403,8 @@ std::string summary_json(const RunSummary& s) {
   }
   if (s.trials_done) key("trials_done") << *s.trials_done;
   if (!s.error.empty()) key("error") << json_string(s.error);
+  // Last: the keys before it keep their lines (tools that re-indent summary.json expand it).
+  if (s.motion) key("motion") << *s.motion;
   js << "\n}\n";
   return js.str();
 }

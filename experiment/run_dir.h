@@ -113,7 +113,7 @@ struct RunSummary {
   std::optional<double> realtime_factor, wall_s;
   std::optional<std::vector<double>> contingency_percent;  // empty: null (not a realtime run)
   // The head motion as a JSON object ({"kind": ..., "description": ..., its parameters}), as
-  // motion_json() writes it and read_summary reads it back (absent in older runs).
+  // motion_json() writes it and read_summary reads it back (absent in older runs); written last.
   std::optional<std::string> motion;
   std::optional<SlipFlow> slip_flow_deg_s;
   std::optional<std::string> error_source;
@@ -135,6 +135,10 @@ std::string summary_json(const RunSummary& summary);
 // when it does not repeat) and the kind's parameters (components, segments, the noise's band,
 // rms, seed and period; a recording's source, samples and duration).
 std::string motion_json(const HeadMotion& motion);
+
+// The run's head motion in words: its motion object's description, or (runs before it, imports)
+// "PLANE sinusoid PEAK deg/s at F Hz" from peak_velocity_deg_s and frequency_hz.
+std::string motion_description(const RunSummary& summary);
 
 struct TrialRow {
   int trial = 0;

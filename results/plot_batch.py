@@ -83,7 +83,7 @@ def mae_all_figure(runs):
     for run in runs:
         s, trials = run["summary"], run["trials"]
         style = dict(lw=1.1, ls="-" if s["plane"] == "horizontal" else "--",
-                     label=f"{s['scenario']} ({s['plane']}, {s['peak_velocity_deg_s']:g} deg/s)")
+                     label=f"{s['scenario']} ({vr.motion_description(s)})")
         line, = axes[0].plot(trials["trial"], trials["mae_deg_s"], **style)
         style["color"] = line.get_color()
         axes[1].plot(trials["trial"], trials["gain"], **style)

@@ -75,8 +75,8 @@ def label(meta, side):
 def title(meta):
     a = meta["a"]
     partial = "  [PARTIAL]" if meta["partial"] else ""
-    return (f"{a['scenario']}: {a['plane']} r-VOR, {a['peak_velocity_deg_s']:g} deg/s at "
-            f"{a['frequency_hz']:g} Hz; {label(meta, 'a')} vs {label(meta, 'b')}{partial}")
+    return (f"{a['scenario']}: r-VOR, {vr.motion_description(a)}; {label(meta, 'a')} vs "
+            f"{label(meta, 'b')}{partial}")
 
 
 def plot_mae(data, path):
@@ -124,7 +124,7 @@ def aligned(trace, t_grid, period_s, shift_s, column):
 def plot_last_trial(data, path):
     meta, lt = data["meta"], data["meta"]["last_trial"]
     ta, tb = data["trace_a"], data["trace_b"]
-    period = 1.0 / meta["a"]["frequency_hz"]
+    period = vr.trial_seconds(meta["a"])
     shift = (lt["head_lag_ms"] or 0.0) * 1e-3 if lt["available"] else 0.0
     t = ta["t_s"]
     fig, axes = plt.subplots(3, 1, figsize=(10, 10), sharex=True)

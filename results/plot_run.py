@@ -35,8 +35,7 @@ RT_BAND_MS = (0.0, 85.0)  # the network may run ahead of the robot by at most 85
 
 
 def describe(summary):
-    return (f"{summary['scenario']}: {summary['plane']} r-VOR, "
-            f"{summary['peak_velocity_deg_s']:g} deg/s at {summary['frequency_hz']:g} Hz, "
+    return (f"{summary['scenario']}: r-VOR, {vr.motion_description(summary)}, "
             f"{summary['backend']} backend")
 
 

@@ -24,6 +24,24 @@ POPULATIONS = {"MF": 100, "GC": 2000, "IO": 200, "PC": 200, "VN": 200}  # neuron
 REALTIME_COLUMNS = ["wall_s", "st_net_minus_rt_ms", "level", "speed"]
 PFPC_SHAPE = (2000, 200)  # GC x PC
 MFVN_SHAPE = (100, 200)  # MF x VN
+def motion_description(summary):
+    """The run's head motion in words: summary.json's motion.description, or (runs before the
+    motion object) the sinusoid its peak_velocity_deg_s and frequency_hz give."""
+    motion = summary.get("motion")
+    if isinstance(motion, dict) and isinstance(motion.get("description"), str):
+        return motion["description"]
+    return (f"{summary['plane']} sinusoid {summary['peak_velocity_deg_s']:g} deg/s at "
+            f"{summary['frequency_hz']:g} Hz")
+
+
+def trial_seconds(summary):
+    """One trial's duration: summary.json's motion.trial_s, else one period of the sinusoid."""
+    motion = summary.get("motion")
+    if isinstance(motion, dict) and _is_number(motion.get("trial_s")):
+        return float(motion["trial_s"])
+    return 1.0 / summary["frequency_hz"]
+
+
 SUMMARY_KEYS = ["schema_version", "scenario", "plane", "peak_velocity_deg_s", "frequency_hz",
                 "trials", "seed", "backend", "first", "last", "realtime_factor", "wall_s",
                 "contingency_percent"]
@@ -158,9 +176,28 @@ def read_csv(path, columns, optional=(), text_columns=(), allow_empty_rows=False
             for name, v in values.items()}
 
 
+def motion_columns(header):
+    """The motion columns a trials.csv header ends with (docs/run-directory.md): slip_ratio, then
+    gain_c1,phase_c1_deg,gain_c2,... for a sum of sines; [] for a sinusoid's trials.csv."""
+    n = len(TRIALS_COLUMNS)
+    if header[n:n + 1] == TRIALS_OPTIONAL[:1]:
+        n += 1
+    tail = header[n:]
+    if not tail or tail[0] != "slip_ratio":
+        return []
+    expected = ["slip_ratio"]
+    for k in range(1, (len(tail) - 1) // 2 + 1):
+        expected += [f"gain_c{k}", f"phase_c{k}_deg"]
+    return expected if tail == expected else []
+
+
 def read_trials(run_dir, expected_trials=None):
     path = os.path.join(run_dir, "trials.csv")
-    data = read_csv(path, TRIALS_COLUMNS, TRIALS_OPTIONAL)
+    lines = _read_lines(path)
+    header = lines[0].split(",")
+    extra = motion_columns(header)
+    optional = TRIALS_OPTIONAL if header[len(TRIALS_COLUMNS):][:1] == TRIALS_OPTIONAL[:1] else []
+    data = read_csv(path, TRIALS_COLUMNS, list(optional) + extra if extra else TRIALS_OPTIONAL)
     trial = data["trial"]
     if np.any(np.diff(trial) != 1):
         bad = int(np.argmax(np.diff(trial) != 1)) + 3
