@@ -11,6 +11,8 @@
 
 #include "experiment/compare.h"
 #include "experiment/import_dumper.h"
+#include "experiment/run.h"
+#include "experiment/scenario.h"
 #include "robot/datadumper.h"
 #include "robot/icub_head.h"
 #include "tests/experiment/synthetic_run.h"
@@ -430,6 +432,54 @@ TEST_F(ImportTest, TheHeadAtRestAfterTheRunIsNotATrial) {
   expect_round_trip(c, 5);
   const RunData imported = read_run(dir("imported"));
   EXPECT_NEAR(imported.summary.last->mae_deg_s, c.a.trials.back().mae_deg_s, 0.3);
+}
+
+}  // namespace
+}  // namespace vorbench::experiment
+
+namespace vorbench::experiment {
+namespace {
+
+// A scenario's recorded motion from a session: the head velocity import reads (the neck joint's
+// encoders, or the gyro), the position its integral.
+TEST_F(ImportTest, ARecordedMotionReadsTheSessionsHeadVelocity) {
+  test::SyntheticRun run;
+  run.trials = 3;
+  write_session(run, dir("session"), 100.0, 0.0, true);
+  fs::create_directories(dir("s"));
+  ExperimentConfig config;
+  const ParamRegistry registry = make_registry(&config);
+  for (const std::string signal : {"joint", "gyro"}) {
+    SCOPED_TRACE(signal);
+    const std::string path = dir("s") + "/" + signal + ".yaml";
+    std::ofstream(path) << "name: rec\nplane: horizontal\nmotion:\n  type: recorded\n  file: "
+                        << dir("session") << "\n  signal: " << signal
+                        << "\n  trial_s: 1\ntrials: 2\nseed: 1\nbackend: kinematic\n";
+    const Scenario s = load_scenario(path, dir("s"), registry);
+    EXPECT_EQ(s.recorded_format, "dumper");
+    const HeadMotion m = s.motion();
+    ASSERT_EQ(m.kind, MotionKind::kRecorded);
+    EXPECT_NEAR(m.samples.back().t_s, 3.0, 0.011);
+    // The synthetic head: 30 sin(2 pi t) deg/s (central differences of sampled positions: a
+    // little lower at the peaks).
+    for (double t : {0.25, 0.5, 1.1, 2.3})
+      EXPECT_NEAR(m.velocity_deg_s(t), 30.0 * std::sin(2 * std::numbers::pi * t), 0.1) << t;
+    EXPECT_NEAR(m.position_deg(0.5) - m.position_deg(0.0), 30.0 / std::numbers::pi, 0.05);
+  }
+  // The gyro of a session without an IMU: refused, naming the scenario's key.
+  write_session(run, dir("no_imu"), 100.0, 0.0, false);
+  const std::string path = dir("s") + "/bad.yaml";
+  std::ofstream(path) << "name: rec\nplane: horizontal\nmotion:\n  type: recorded\n  file: "
+                      << dir("no_imu")
+                      << "\n  signal: gyro\n  trial_s: 1\ntrials: 2\nseed: 1\nbackend: kinematic\n";
+  try {
+    load_scenario(path, dir("s"), registry);
+    ADD_FAILURE() << "accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_EQ(e.key(), "motion.file");
+    EXPECT_NE(std::string(e.what()).find("no IMU folder"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
