@@ -151,8 +151,12 @@ HeadMotion HeadMotion::band_noise(Plane plane, const NoiseSpec& spec) {
   // rms of a sum of n sines of amplitude a at distinct frequencies: a sqrt(n / 2).
   const double a = spec.rms_velocity_deg_s * std::sqrt(2.0 / static_cast<double>(n));
   Rng rng(spec.seed);
+  m.sines.clear();
   for (long k = first; k <= last; ++k)
     m.sines.push_back({a, static_cast<double>(k) / spec.period_s, 360.0 * rng.uniform()});
+  // Scanned here once: a long period of many sines takes a while, and the loop, the scenario
+  // checks and the summary each ask.
+  m.noise_peak_deg_s = m.scan_peak_abs_velocity_deg_s(spec.period_s);
   return m;
 }
 
@@ -334,7 +338,11 @@ double HeadMotion::peak_abs_velocity_deg_s() const {
     for (const auto& s : segments) peak = std::max(peak, std::fabs(s.velocity_deg_s));
     return peak;  // exact: linear ramps between held velocities
   }
-  const double span = span_s();
+  if (kind == MotionKind::kNoise) return noise_peak_deg_s;
+  return scan_peak_abs_velocity_deg_s(span_s());
+}
+
+double HeadMotion::scan_peak_abs_velocity_deg_s(double span) const {
   const long n = static_cast<long>(std::ceil(span / kScanStepS));
   double peak = 0.0;
   for (long k = 0; k <= n; ++k)

@@ -73,10 +73,11 @@ struct HeadMotion {
   std::vector<SineComponent> sines{SineComponent{}};  // sinusoid: one; sum: >= 1; noise: grid
   std::vector<TrapezoidSegment> segments;             // trapezoid
   NoiseSpec noise;                                    // noise: what generated `sines`
-  std::vector<RecordedSample> samples;                // recorded, by increasing t_s
-  std::vector<double> sample_position_deg;            // recorded: the integral at each sample
-  std::string source;          // recorded: where the samples came from (for logs)
-  double trial_s_given = 0.0;  // > 0: an explicit trial duration
+  double noise_peak_deg_s = 0.0;            // noise: max |h| over its period, scanned once
+  std::vector<RecordedSample> samples;      // recorded, by increasing t_s
+  std::vector<double> sample_position_deg;  // recorded: the integral at each sample
+  std::string source;                       // recorded: where the samples came from (for logs)
+  double trial_s_given = 0.0;               // > 0: an explicit trial duration
 
   static HeadMotion sinusoid(Plane plane, double peak_velocity_deg_s, double frequency_hz,
                              double phase_deg = 0.0);
@@ -112,6 +113,8 @@ struct HeadMotion {
   std::string describe() const;
   // The first (or only) sine, for the first-component metrics; null for the other kinds.
   const SineComponent* first_sine() const;
+  // max |h(t)| scanned at 1 ms over [0, span_s].
+  double scan_peak_abs_velocity_deg_s(double span_s) const;
 };
 
 }  // namespace vorbench
