@@ -68,85 +68,6 @@ void ExperimentConfig::register_params(ParamRegistry& r) {
   supervisor.register_params(r, "supervisor.");
 }
 
-void TrialTrace::clear() {
-  for (auto* v : {&t_s, &head_vel_deg_s, &eye_vel_deg_s, &error_deg_s, &output_deg_s, &io_ag_input,
-                  &io_ant_input, &eye_pos_deg, &quick_phase})
-    v->clear();
-}
-
-double Harmonic::amplitude() const { return std::hypot(re, im); }
-double Harmonic::phase_rad() const { return std::atan2(im, re); }
-
-Harmonic fit_harmonic(const std::vector<double>& t, const std::vector<double>& y, double f) {
-  // Least squares of y = m + a cos(wt) + b sin(wt) over the samples (exact for whole periods,
-  // robust for partial ones).
-  const double w = 2.0 * std::numbers::pi * f;
-  double s[3][3] = {}, r[3] = {};
-  for (size_t k = 0; k < t.size(); ++k) {
-    const double basis[3] = {1.0, std::cos(w * t[k]), std::sin(w * t[k])};
-    for (int i = 0; i < 3; ++i) {
-      r[i] += basis[i] * y[k];
-      for (int j = 0; j < 3; ++j) s[i][j] += basis[i] * basis[j];
-    }
-  }
-  // Solve the 3x3 normal equations (Cramer's rule).
-  auto det3 = [](double m[3][3]) {
-    return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-           m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-           m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-  };
-  const double d = det3(s);
-  if (std::fabs(d) < 1e-300) return {};
-  double coef[3];
-  for (int c = 0; c < 3; ++c) {
-    double m[3][3];
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) m[i][j] = j == c ? r[i] : s[i][j];
-    coef[c] = det3(m) / d;
-  }
-  // a cos + b sin = Re((a - i b) e^{iwt}).
-  return {coef[1], -coef[2]};
-}
-
-void vor_metrics(const TrialTrace& tr, double f, double* gain, double* phase_deg, double* mae) {
-  const Harmonic h = fit_harmonic(tr.t_s, tr.head_vel_deg_s, f);
-  const Harmonic e = fit_harmonic(tr.t_s, tr.eye_vel_deg_s, f);
-  *gain = h.amplitude() > 0 ? e.amplitude() / h.amplitude() : 0.0;
-  double ph = (e.phase_rad() - h.phase_rad()) * 180.0 / std::numbers::pi;
-  ph = std::fmod(ph, 360.0);
-  if (ph < 0) ph += 360.0;
-  *phase_deg = ph;
-  double sum = 0;
-  for (double x : tr.error_deg_s) sum += std::fabs(x);
-  *mae = tr.error_deg_s.empty() ? 0.0 : sum / static_cast<double>(tr.error_deg_s.size());
-}
-
-TrialTrace slow_phase(const TrialTrace& tr) {
-  if (tr.quick_phase.size() != tr.t_s.size()) return tr;
-  TrialTrace out;
-  for (size_t k = 0; k < tr.t_s.size(); ++k) {
-    if (tr.quick_phase[k] != 0) continue;
-    out.t_s.push_back(tr.t_s[k]);
-    out.head_vel_deg_s.push_back(tr.head_vel_deg_s[k]);
-    out.eye_vel_deg_s.push_back(tr.eye_vel_deg_s[k]);
-    out.error_deg_s.push_back(tr.error_deg_s[k]);
-    out.output_deg_s.push_back(tr.output_deg_s[k]);
-    out.io_ag_input.push_back(tr.io_ag_input[k]);
-    out.io_ant_input.push_back(tr.io_ant_input[k]);
-    out.eye_pos_deg.push_back(tr.eye_pos_deg[k]);
-    out.quick_phase.push_back(0.0);
-  }
-  return out;
-}
-
-double eye_limit_fraction(const TrialTrace& tr, double limit_deg) {
-  if (tr.eye_pos_deg.empty()) return 0.0;
-  // Within 0.05 deg of the limit counts as at it (the backends stop the joint there).
-  long long at = 0;
-  for (double x : tr.eye_pos_deg) at += std::fabs(x) >= limit_deg - 0.05;
-  return static_cast<double>(at) / static_cast<double>(tr.eye_pos_deg.size());
-}
-
 namespace {
 double wall_now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -165,17 +86,25 @@ VorLoop::VorLoop(const ExperimentConfig& config, const HeadMotion& motion, HeadB
       total_trials_(total_trials),
       clock_(clock ? clock : &steady_clock_),
       sensed_(config.loop.sensed, config.loop.step_ms * 1e-3) {
-  require_positive("frequency_hz", motion.frequency_hz);
-  require_positive("peak_velocity_deg_s", motion.peak_velocity_deg_s);
-  steps_per_trial_ = std::llround(1.0 / motion.frequency_hz / step_s_);
+  require_positive("trial_s", motion.trial_s());
+  require_positive("peak_velocity_deg_s", motion.peak_abs_velocity_deg_s());
+  steps_per_trial_ = std::llround(motion.trial_s() / step_s_);
   delay_steps_ = std::llround(config.loop.sensorimotor_delay_ms / config.loop.step_ms);
   mf_delay_steps_ = std::llround(config.loop.technological_delay_ms / config.loop.step_ms);
   const Calibration& cal = config.network.calibration;
-  const double peak = config.loop.paper_inputs ? motion.peak_velocity_deg_s : 0.0;
+  const double peak = config.loop.paper_inputs ? motion.peak_abs_velocity_deg_s() : 0.0;
   error_full_scale_deg_s_ = cal.error_full_scale_deg_s(peak);
   decoder_alpha_ = cal.decoder_alpha_deg_s_per_spike(peak);
   if (config.loop.paper_inputs) {
-    period_s_ = 1.0 / motion.frequency_hz;
+    // The paper's clock runs with the stimulus' period: a motion that does not repeat has none.
+    period_s_ = motion.period_s();
+    if (period_s_ <= 0)
+      throw std::invalid_argument(
+          "loop.paper_inputs = true needs a periodic head motion (the paper's granular clock "
+          "repeats with the stimulus' period), and " +
+          motion.describe() +
+          " does not repeat. Fix: set loop.paper_inputs=false (the sensed inputs serve any "
+          "motion)");
     const GcParams& gc = config.network.gc;
     native_clock_ = std::fabs(period_s_ - gc.trial_ms() * 1e-3) < 1e-9;
   }
@@ -387,8 +316,13 @@ TrialSummary VorLoop::run_trial(TrialTrace* trace) {
   s.trial = trial + 1;
   // Desaccaded: the metrics of the slow phase.
   const TrialTrace slow = slow_phase(*tr);
-  vor_metrics(slow.t_s.size() >= 2 ? slow : *tr, motion_.frequency_hz, &s.gain, &s.phase_deg,
-              &s.mae_deg_s);
+  const VorMeasures m =
+      measure_trial(slow.t_s.size() >= 2 ? slow : *tr, motion_.component_frequencies_hz());
+  s.gain = m.gain;
+  s.phase_deg = m.phase_deg;
+  s.mae_deg_s = m.mae_deg_s;
+  s.slip_ratio = m.slip_ratio;
+  s.components = m.components;
   s.quick_phases = quick_phases_in_trial_;
   quick_phases_in_trial_ = 0;
   s.eye_limit_fraction = eye_limit_fraction(*tr, config_.loop.quick_phase.eye_limit_deg);
@@ -471,8 +405,7 @@ void VorLoop::save_state(const std::string& path, const StateNotes& notes) {
   header.notes = {{"trials_done", std::to_string(trials_done_)},
                   {"backend", backend_.name()},
                   {"plane", plane_name(motion_.plane)},
-                  {"peak_velocity_deg_s", format_number(motion_.peak_velocity_deg_s)},
-                  {"frequency_hz", format_number(motion_.frequency_hz)}};
+                  {"motion", motion_.describe()}};
   header.notes.insert(header.notes.end(), notes.begin(), notes.end());
   write_state_file(path, header, state_sections(true));
 }

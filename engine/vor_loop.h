@@ -33,6 +33,7 @@
 #include "engine/rt_supervisor.h"
 #include "engine/sensed_motion.h"
 #include "engine/state_io.h"
+#include "engine/vor_metrics.h"
 #include "engine/vor_plant.h"
 
 namespace vorbench {
@@ -70,16 +71,6 @@ struct ExperimentConfig {
   void register_params(ParamRegistry& registry);
 };
 
-// Per-step record of a trial (for trace_*.csv).
-struct TrialTrace {
-  std::vector<double> t_s, head_vel_deg_s, eye_vel_deg_s, error_deg_s, output_deg_s, io_ag_input,
-      io_ant_input;
-  // Eye position and the quick-phase mark (1 during a quick phase and its settling time), empty
-  // in traces written before they were recorded.
-  std::vector<double> eye_pos_deg, quick_phase;
-  void clear();
-};
-
 struct TrialSummary {
   int trial = 0;  // 1-based
   double mae_deg_s = 0, gain = 0, phase_deg = 0;
@@ -89,26 +80,11 @@ struct TrialSummary {
   // gain, phase and MAE above are of the slow phase (quick phases removed, engine/quick_phase.h).
   int quick_phases = 0;           // started in this trial
   double eye_limit_fraction = 0;  // of the trial's samples with an eye at its joint limit
+  // rms(head + eye) / rms(head), and gain and phase per sine of the motion (engine/vor_metrics.h;
+  // the first component's are gain and phase_deg).
+  double slip_ratio = 0;
+  std::vector<ComponentMetrics> components;
 };
-
-// First-harmonic fit at frequency f of samples y(t): returns the complex amplitude a such that
-// y ~ Re(a exp(i 2 pi f t)) + mean.
-struct Harmonic {
-  double re = 0, im = 0;
-  double amplitude() const;
-  double phase_rad() const;
-};
-Harmonic fit_harmonic(const std::vector<double>& t_s, const std::vector<double>& y,
-                      double frequency_hz);
-// gain, phase in [0, 360) (180 = exact counter-rotation) and MAE (mean |head + eye|).
-void vor_metrics(const TrialTrace& trace, double frequency_hz, double* gain, double* phase_deg,
-                 double* mae_deg_s);
-
-// The trace without its quick phases (the samples marked in quick_phase): what VOR analyses
-// call the desaccaded slow phase. A trace without marks is returned whole.
-TrialTrace slow_phase(const TrialTrace& trace);
-// Fraction of the trace's samples with the eye within 0.05 deg of +-limit_deg.
-double eye_limit_fraction(const TrialTrace& trace, double limit_deg);
 
 class VorLoop {
  public:
@@ -117,7 +93,7 @@ class VorLoop {
   VorLoop(const ExperimentConfig& config, const HeadMotion& motion, HeadBackend& backend,
           std::uint64_t seed, bool realtime, int total_trials, LoopClock* clock = nullptr);
 
-  // Runs the next trial (one period of the head motion); `trace` receives every step of it
+  // Runs the next trial (trial_s() of the head motion); `trace` receives every step of it
   // (times relative to the trial's start).
   TrialSummary run_trial(TrialTrace* trace);
 

@@ -17,6 +17,9 @@ import numpy as np
 TRIALS_COLUMNS = ["trial", "mae_deg_s", "gain", "phase_deg", "cf_rate_hz", "pc_rate_hz",
                   "vn_rate_hz", "mean_pfpc_nS", "mean_mfvn_nS"]
 TRIALS_OPTIONAL = ["slip_flow_deg_s"]  # may be empty for trials without a measurement
+# Quick phases and the time at a joint limit (engine/quick_phase.h): runs of the loop since they
+# were recorded; absent in imported sessions and older runs.
+TRIALS_EYE_COLUMNS = ["quick_phases", "eye_limit_fraction"]
 TRACE_COLUMNS = ["t_s", "head_vel_deg_s", "eye_vel_deg_s", "error_deg_s",
                  "cerebellar_output_deg_s", "io_ag_input", "io_ant_input"]
 # Written since quick phases (engine/quick_phase.h); absent in older traces and imported sessions.
@@ -26,6 +29,24 @@ POPULATIONS = {"MF": 100, "GC": 2000, "IO": 200, "PC": 200, "VN": 200}  # neuron
 REALTIME_COLUMNS = ["wall_s", "st_net_minus_rt_ms", "level", "speed"]
 PFPC_SHAPE = (2000, 200)  # GC x PC
 MFVN_SHAPE = (100, 200)  # MF x VN
+def motion_description(summary):
+    """The run's head motion in words: summary.json's motion.description, or (runs before the
+    motion object) the sinusoid its peak_velocity_deg_s and frequency_hz give."""
+    motion = summary.get("motion")
+    if isinstance(motion, dict) and isinstance(motion.get("description"), str):
+        return motion["description"]
+    return (f"{summary['plane']} sinusoid {summary['peak_velocity_deg_s']:g} deg/s at "
+            f"{summary['frequency_hz']:g} Hz")
+
+
+def trial_seconds(summary):
+    """One trial's duration: summary.json's motion.trial_s, else one period of the sinusoid."""
+    motion = summary.get("motion")
+    if isinstance(motion, dict) and _is_number(motion.get("trial_s")):
+        return float(motion["trial_s"])
+    return 1.0 / summary["frequency_hz"]
+
+
 SUMMARY_KEYS = ["schema_version", "scenario", "plane", "peak_velocity_deg_s", "frequency_hz",
                 "trials", "seed", "backend", "first", "last", "realtime_factor", "wall_s",
                 "contingency_percent"]
@@ -160,9 +181,33 @@ def read_csv(path, columns, optional=(), text_columns=(), allow_empty_rows=False
             for name, v in values.items()}
 
 
+def motion_columns(header):
+    """The motion columns a trials.csv header ends with (docs/run-directory.md): slip_ratio, then
+    gain_c1,phase_c1_deg,gain_c2,... for a sum of sines; [] for a sinusoid's trials.csv."""
+    n = len(TRIALS_COLUMNS)
+    if header[n:n + 1] == TRIALS_OPTIONAL[:1]:
+        n += 1
+    if header[n:n + 2] == TRIALS_EYE_COLUMNS:
+        n += 2
+    tail = header[n:]
+    if not tail or tail[0] != "slip_ratio":
+        return []
+    expected = ["slip_ratio"]
+    for k in range(1, (len(tail) - 1) // 2 + 1):
+        expected += [f"gain_c{k}", f"phase_c{k}_deg"]
+    return expected if tail == expected else []
+
+
 def read_trials(run_dir, expected_trials=None):
     path = os.path.join(run_dir, "trials.csv")
-    data = read_csv(path, TRIALS_COLUMNS, TRIALS_OPTIONAL)
+    lines = _read_lines(path)
+    header = lines[0].split(",")
+    n = len(TRIALS_COLUMNS)
+    optional = list(TRIALS_OPTIONAL) if header[n:n + 1] == TRIALS_OPTIONAL[:1] else []
+    if header[n + len(optional):n + len(optional) + 2] == TRIALS_EYE_COLUMNS:
+        optional += TRIALS_EYE_COLUMNS
+    optional += motion_columns(header)
+    data = read_csv(path, TRIALS_COLUMNS, optional if len(optional) > 0 else TRIALS_OPTIONAL)
     trial = data["trial"]
     if np.any(np.diff(trial) != 1):
         bad = int(np.argmax(np.diff(trial) != 1)) + 3

@@ -18,7 +18,7 @@ namespace {
 
 using StateIo = test::ScratchDirTest;
 
-const HeadMotion kH90{Plane::kHorizontal, 90.0, 1.0};
+const HeadMotion kH90 = HeadMotion::sinusoid(Plane::kHorizontal, 90.0, 1.0);
 constexpr std::uint64_t kSeed = 7;
 
 // Every number of a trial's row bit for bit (not wall_s: the machine's time).
@@ -188,7 +188,7 @@ TEST_F(StateIo, ALoadedRunMayHaveAnotherHeadMotion) {
   VorLoop a(config, kH90, head_a, kSeed, false, 2);
   a.run_trial(nullptr);
   a.save_state(dir("s.bin"));
-  VorLoop b(config, {Plane::kHorizontal, 30.0, 1.0}, head_b, kSeed, false, 2);
+  VorLoop b(config, HeadMotion::sinusoid(Plane::kHorizontal, 30.0, 1.0), head_b, kSeed, false, 2);
   b.load_state(dir("s.bin"));
   const TrialSummary s = b.run_trial(nullptr);
   EXPECT_EQ(s.trial, 2);
