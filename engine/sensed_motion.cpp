@@ -18,6 +18,11 @@ void SensedMotionParams::register_params(ParamRegistry& r, const std::string& p)
   r.add(p + "gain_control_tau_s", &gain_control_tau_s,
         {0.01, 1000, "s", kSrc,
          "window of the running rms of the sensed head velocity and acceleration"});
+  r.add(p + "magnitude_bands", &magnitude_bands,
+        {1, 100, "", kSrc,
+         "bands of the normalised signal radius the granular states split into (1: phase only)"});
+  r.add(p + "band_width", &band_width,
+        {0.01, 10, "", kSrc, "width of one radius band (a sinusoid's radius is 1)"});
   r.add(p + "min_radius", &min_radius,
         {0, 10, "", kSrc,
          "normalised signal radius below which the sensed phase is held (the head is still)"});
@@ -45,10 +50,20 @@ void SensedMotion::update(double gyro_deg_s) {
   if (rv <= 0 || ra <= 0) return;
   const double u = velocity_ / rv, w = acceleration_ / ra;
   if (std::hypot(u, w) < params.min_radius) return;
+  radius_ = std::hypot(u, w) / std::numbers::sqrt2;
   // v = sin(wt), a = w cos(wt): normalised (sin, cos), angle atan2(sin, cos) = wt.
   double ph = std::atan2(u, w);
   if (ph < 0) ph += 2.0 * std::numbers::pi;
   phase_ = ph;
+}
+
+int SensedMotion::granular_state(int states) const {
+  const int bands = std::max(1, std::min(params.magnitude_bands, states));
+  const int bins = states / bands;
+  const double turn = phase_ / (2.0 * std::numbers::pi);
+  const int bin = std::min(bins - 1, static_cast<int>(turn * bins));
+  const int band = std::min(bands - 1, static_cast<int>(radius_ / params.band_width));
+  return band * bins + bin;
 }
 
 double SensedMotion::rms_velocity_deg_s() const { return std::sqrt(ms_velocity_); }
@@ -64,6 +79,7 @@ void SensedMotion::state_fields(StateFields* f) {
   f->value("sensed_ms_velocity", &ms_velocity_);
   f->value("sensed_ms_acceleration", &ms_acceleration_);
   f->value("sensed_phase", &phase_);
+  f->value("sensed_radius", &radius_);
 }
 
 }  // namespace vorbench

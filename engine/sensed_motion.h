@@ -36,6 +36,12 @@ struct SensedMotionParams {
   // Below this normalised radius the phase is not updated (the head is still, or a signal too
   // small to have a phase: the granular state is held).
   double min_radius = 0.05;
+  // The granular states split into this many bands of the signal's normalised radius
+  // sqrt((u^2 + w^2) / 2) (1 for any sinusoid), each band band_width wide and holding
+  // states / magnitude_bands phase bins: a basis that also represents how large the motion is
+  // now relative to its running rms (band-limited noise). 1: the phase only.
+  int magnitude_bands = 1;
+  double band_width = 0.5;
 
   void validate(const std::string& prefix = "sensed.") const;
   void register_params(ParamRegistry& registry, const std::string& prefix);
@@ -53,7 +59,10 @@ struct SensedMotion {
   double rms_acceleration_deg_s2() const;
   double peak_velocity_estimate_deg_s() const;  // sqrt(2) rms(v)
   double phase_rad() const { return phase_; }   // in [0, 2 pi)
-  void state_fields(StateFields* out);          // for a state file (engine/state_io.h)
+  double radius() const { return radius_; }     // sqrt((u^2 + w^2) / 2)
+  // The granular state (0 .. states - 1) for the current phase and radius.
+  int granular_state(int states) const;
+  void state_fields(StateFields* out);  // for a state file (engine/state_io.h)
 
   SensedMotionParams params;
   double step_s;
@@ -63,6 +72,7 @@ struct SensedMotion {
   double velocity_ = 0, acceleration_ = 0;
   double ms_velocity_ = 0, ms_acceleration_ = 0;
   double phase_ = 0;
+  double radius_ = 0;
 };
 
 }  // namespace vorbench

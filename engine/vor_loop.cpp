@@ -215,10 +215,9 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
   if (!config_.loop.paper_inputs) {
     sensed_.update(s.gyro_velocity_deg_s(motion_.plane));
     const int states = config_.network.gc.states;
-    const double turn = sensed_.phase_rad() / (2.0 * std::numbers::pi);
     sensed_history_.push_back({sensed_.velocity_deg_s() + config_.loop.afferent_lead_ms * 1e-3 *
                                                               sensed_.acceleration_deg_s2(),
-                               std::min(states - 1, static_cast<int>(turn * states)),
+                               sensed_.granular_state(states),
                                sensed_.peak_velocity_estimate_deg_s()});
   }
   const double head = s.head_velocity_deg_s(motion_.plane);
