@@ -40,6 +40,14 @@ void LoopParams::register_params(ParamRegistry& r) {
   r.add("loop.afferent_lead_ms", &afferent_lead_ms,
         {0, 500, "ms", "calibration, engine/calibration.h",
          "sensed inputs: the MF signal is v + this x dv/dt of the sensed head velocity"});
+  r.add("loop.visual_gain", &visual_gain,
+        {-3, 4, "", "VOR adaptation paradigms (e.g. x2 / x0.5 spectacles)",
+         "the VOR gain the visual world demands: the surround moves at (1 - this) x head "
+         "velocity (1: stationary world, 2: x2 magnifying, 0.5: minifying, 0: moves with the "
+         "head)"});
+  r.add("loop.dark", &dark, "VOR adaptation paradigms",
+        "no visual input: the olive receives no retinal slip (trace and MAE keep the slip the "
+        "world would give)");
   sensed.register_params(r, "loop.sensed.");
   quick_phase.register_params(r, "loop.quick_phase.");
   plant.register_params(r, "plant.");
@@ -228,7 +236,7 @@ void VorLoop::set_network_inputs(long long k, double slip, double* eps_ag, doubl
 void VorLoop::network_step(long long k) {
   double eps_ag = 0, eps_ant = 0;
   set_network_inputs(k, delayed_slip(k), &eps_ag, &eps_ant);
-  const int trial = static_cast<int>(k / steps_per_trial_);
+  const int trial = trial_of_step(k);
   const bool record = trial == 0 || trial == total_trials_ - 1;
   network_.set_recording(record);
   const SpikeCounts c = network_.advance_to(static_cast<double>(k + 1) * config_.loop.step_ms);
@@ -242,7 +250,9 @@ void VorLoop::network_step(long long k) {
   }
   if (record) {
     auto& out = trial == 0 ? raster_first_ : raster_last_;
-    const double t0_ms = static_cast<double>(trial * steps_per_trial_) * config_.loop.step_ms;
+    const double t0_ms =
+        static_cast<double>(first_step_ + (trial - first_trial_) * steps_per_trial_) *
+        config_.loop.step_ms;
     for (SpikeEvent e : network_.raster()) {
       e.t_ms -= t0_ms;
       out.push_back(e);
@@ -294,14 +304,18 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
   }
   const double head = s.head_velocity_deg_s(motion_.plane);
   const double eye_v = s.eye_velocity_deg_s(motion_.plane);
-  const double encoder_slip = head + eye_v;
-  const double slip = slip_hook
-                          ? slip_hook(k, static_cast<int>(k / steps_per_trial_), s, encoder_slip)
-                          : encoder_slip;
+  // Retinal slip = gaze velocity - surround velocity. The surround is the environment, driven by
+  // the head's true motion (its neck encoders), not anything the controller knows: the network
+  // still receives only the slip. A stationary world (visual_gain 1) leaves head + eye as it was.
+  double encoder_slip = head + eye_v;
+  if (config_.loop.visual_gain != 1.0) encoder_slip -= (1.0 - config_.loop.visual_gain) * head;
+  const int trial = trial_of_step(k);
+  double slip = slip_hook ? slip_hook(k, trial, s, encoder_slip) : encoder_slip;
+  if (config_.loop.dark) slip = 0.0;  // nothing seen, nothing taught
   // Saccadic suppression: the slip of a quick phase does not teach.
   slip_history_.push_back(marked ? 0.0 : slip);
   if (trace) {
-    const double t_trial = static_cast<double>(k % steps_per_trial_) * step_s_;
+    const double t_trial = static_cast<double>((k - first_step_) % steps_per_trial_) * step_s_;
     trace->t_s.push_back(t_trial);
     trace->head_vel_deg_s.push_back(head);
     trace->eye_vel_deg_s.push_back(eye_v);
@@ -368,7 +382,8 @@ TrialSummary VorLoop::run_trial(TrialTrace* trace) {
   TrialTrace* tr = trace ? trace : &local;
   tr->clear();
   const int trial = trials_done_;
-  const long long begin = static_cast<long long>(trial) * steps_per_trial_;
+  const long long begin =
+      first_step_ + static_cast<long long>(trial - first_trial_) * steps_per_trial_;
   const long long end = begin + steps_per_trial_;
   const double wall0 = realtime_ ? clock_->now_s() : wall_now_s();
   if (!realtime_) {
@@ -488,6 +503,10 @@ void VorLoop::load_state(const std::string& path, const StateFile& file) {
   restore_sections(path, file, state_sections(same_backend));
   if (trials_done_ < 0 || net_step_ < 0 || robot_step_ < 0)
     throw StateFileError(path, "holds negative counters. Fix: save the state again");
+  // The saved run ended on a trial boundary of its own motion; this loop's trials (perhaps of
+  // another period) start there.
+  first_step_ = robot_step_;
+  first_trial_ = trials_done_;
 }
 
 }  // namespace vorbench

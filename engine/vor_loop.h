@@ -52,6 +52,12 @@ struct LoopParams {
   double mf_lead_ms = 45.0;  // paper inputs only; calibrated, see engine/calibration.h
   // Sensed inputs: the MF signal is v + afferent_lead * dv/dt of the sensed head velocity.
   double afferent_lead_ms = 60.0;  // calibrated, see engine/calibration.h
+  // The visual world (the environment, not the controller): a surround moving at
+  // (1 - visual_gain) x head velocity, so that the slip is zero at eye = -visual_gain x head
+  // (1: a stationary world; 2 and 0.5: x2 magnifying and minifying spectacles; 0: a surround
+  // that moves with the head). In the dark nothing is seen: the olive receives no slip.
+  double visual_gain = 1.0;
+  bool dark = false;
   SensedMotionParams sensed;
   QuickPhaseParams quick_phase;
   VorPlantParams plant;
@@ -196,6 +202,14 @@ class VorLoop {
   double eye_deg_ = 0;                // the eye's position at the last robot step
   long long quick_phase_settle_ = 0;  // steps of the current mark still to run
   int quick_phases_in_trial_ = 0;
+  // Where the trials of this loop's motion start: trial t covers robot steps
+  // first_step_ + (t - first_trial_) x steps_per_trial_ onwards. Zero for a fresh run; a loaded
+  // state continues with this loop's motion, whose period may differ from the saved run's.
+  long long first_step_ = 0;
+  int first_trial_ = 0;
+  int trial_of_step(long long k) const {
+    return first_trial_ + static_cast<int>((k - first_step_) / steps_per_trial_);
+  }
 
  public:
   // Saving and continuing a run (engine/state_io.h). save_state writes the complete dynamic state
