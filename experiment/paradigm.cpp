@@ -303,7 +303,9 @@ std::vector<BlockMeasures> measure_blocks(const Paradigm& p,
     m.mfvn_last_nS = r.back().mean_mfvn_nS;
     auto exposure = [&](std::size_t j) {
       const ParadigmBlock& x = p.blocks[j];
-      return j > 0 && x.learning && !x.dark && x.visual_gain != p.blocks[j - 1].visual_gain;
+      // Before the first block the world was a normal one (G = 1): a trained state's or none.
+      const double before = j > 0 ? p.blocks[j - 1].visual_gain : 1.0;
+      return x.learning && !x.dark && x.visual_gain != before;
     };
     if (exposure(i)) {
       for (std::size_t j = i; j-- > 0;) {

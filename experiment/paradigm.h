@@ -71,7 +71,7 @@ struct BlockMeasures {
   double min_abs_error = 0, mean_abs_error = 0;  // |gain - visual_gain| over the block
   double cf_first_hz = 0, cf_last_hz = 0, pfpc_last_nS = 0, mfvn_last_nS = 0;
   // Savings: an exposure is a learning block in the light whose visual_gain differs from the
-  // previous block's; a later exposure to the same visual_gain is compared with the earlier one
+  // previous block's (before the first block: 1, a normal world); a later exposure to the same visual_gain is compared with the earlier one
   // (1-based block number, 0: none): the ratios second / first of trials to criterion (unset
   // unless both reached it) and of the mean |gain - G| (below 1: faster the second time).
   int exposure_of = 0;

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "engine/kinematic_backend.h"
@@ -171,6 +173,103 @@ TEST(VorMetrics, SlowPhaseDropsQuickPhasesAndLimitTimeIsCounted) {
   EXPECT_NEAR(phase, 180.0, 1e-9);
   EXPECT_EQ(mae, 0.0);
   EXPECT_NEAR(eye_limit_fraction(tr, 30.0), 5.0 / 500.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace vorbench
+
+namespace vorbench {
+namespace {
+
+// The visual surround (loop.visual_gain): slip = head + eye - (1 - G) head.
+std::vector<TrialTrace> surround_traces(double visual_gain, bool dark, int trials = 3) {
+  ExperimentConfig config;
+  config.loop.visual_gain = visual_gain;
+  config.loop.dark = dark;
+  KinematicBackend head;
+  VorLoop loop(config, {Plane::kHorizontal, 90.0, 1.0}, head, 7, false, trials);
+  std::vector<TrialTrace> out(trials);
+  for (auto& t : out) loop.run_trial(&t);
+  return out;
+}
+
+TEST(VisualSurround, AStationaryWorldIsTheDefaultBitForBit) {
+  ExperimentConfig config;
+  KinematicBackend head;
+  VorLoop loop(config, {Plane::kHorizontal, 90.0, 1.0}, head, 7, false, 3);
+  const auto explicit_one = surround_traces(1.0, false);
+  for (const TrialTrace& want : explicit_one) {
+    TrialTrace got;
+    loop.run_trial(&got);
+    EXPECT_EQ(got.error_deg_s, want.error_deg_s);
+    EXPECT_EQ(got.eye_vel_deg_s, want.eye_vel_deg_s);
+    EXPECT_EQ(got.io_ag_input, want.io_ag_input);
+  }
+  for (const TrialTrace& t : explicit_one)
+    for (std::size_t k = 0; k < t.t_s.size(); ++k)
+      EXPECT_EQ(t.error_deg_s[k], t.head_vel_deg_s[k] + t.eye_vel_deg_s[k]);
+}
+
+TEST(VisualSurround, SlipIsGazeMinusTheSurround) {
+  for (double g : {0.0, 0.5, 2.0}) {
+    for (const TrialTrace& t : surround_traces(g, false)) {
+      ASSERT_FALSE(t.t_s.empty());
+      for (std::size_t k = 0; k < t.t_s.size(); ++k) {
+        const double head = t.head_vel_deg_s[k], eye = t.eye_vel_deg_s[k];
+        EXPECT_NEAR(t.error_deg_s[k], head + eye - (1.0 - g) * head, 1e-9) << g;
+        // A surround moving with the head (G = 0): the slip is the eye's own velocity.
+        if (g == 0.0) {
+          EXPECT_NEAR(t.error_deg_s[k], eye, 1e-9);
+        }
+      }
+    }
+  }
+}
+
+TEST(VisualSurround, TheDarkTeachesNothing) {
+  for (const TrialTrace& t : surround_traces(1.0, true)) {
+    for (std::size_t k = 0; k < t.t_s.size(); ++k) {
+      EXPECT_EQ(t.io_ag_input[k], 0.0);
+      EXPECT_EQ(t.io_ant_input[k], 0.0);
+    }
+  }
+  // The trace still records the slip the world would give (the MAE stays meaningful).
+  const auto dark = surround_traces(1.0, true);
+  double sum = 0;
+  for (double e : dark.back().error_deg_s) sum += std::fabs(e);
+  EXPECT_GT(sum, 0.0);
+}
+
+TEST(VisualSurround, AStateContinuesWithAMotionOfAnotherPeriod) {
+  // A run at 1 Hz saved, continued at 2 Hz: the continued trials are whole periods of the new
+  // motion, numbered on from the saved ones, with the sensorimotor delay intact.
+  ExperimentConfig config;
+  const std::string path = ::testing::TempDir() + "/vor_loop_period_state.bin";
+  {
+    KinematicBackend head;
+    VorLoop loop(config, {Plane::kHorizontal, 90.0, 1.0}, head, 3, false, 2);
+    loop.run_trial(nullptr);
+    loop.run_trial(nullptr);
+    loop.save_state(path);
+  }
+  KinematicBackend head;
+  VorLoop loop(config, {Plane::kHorizontal, 90.0, 2.0}, head, 3, false, 4);
+  loop.load_state(path);
+  TrialTrace t;
+  const TrialSummary s = loop.run_trial(&t);
+  EXPECT_EQ(s.trial, 3);
+  ASSERT_EQ(t.t_s.size(), 250u);  // 0.5 s of 2 ms steps
+  EXPECT_DOUBLE_EQ(t.t_s.front(), 0.0);
+  // The IO's input is the slip measured 100 ms (50 steps) before the step began, normalised and
+  // clamped (a stale index would read another step's slip).
+  const double full = loop.error_full_scale_deg_s();
+  for (std::size_t k = 60; k < t.t_s.size(); k += 37) {
+    const double slip = t.error_deg_s[k - 51];
+    if (t.quick_phase[k - 51] != 0) continue;
+    EXPECT_NEAR(t.io_ag_input[k], std::clamp(slip / full, 0.0, 1.0), 0.02) << k;
+  }
+  EXPECT_EQ(loop.run_trial(nullptr).trial, 4);
+  std::remove(path.c_str());
 }
 
 }  // namespace

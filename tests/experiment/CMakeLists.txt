@@ -1,5 +1,6 @@
 set(VORBENCH_EXPERIMENT_TESTS scenario_test.cpp compare_test.cpp run_dir_test.cpp
-                              live_view_test.cpp state_run_test.cpp)
+                              live_view_test.cpp state_run_test.cpp
+                              paradigm_test.cpp)
 if(TARGET vorbench_robot)
   list(APPEND VORBENCH_EXPERIMENT_TESTS import_test.cpp)  # the yarpdatadumper format is robot/'s
 endif()
@@ -42,3 +43,12 @@ target_compile_definitions(experiment_cli_tests PRIVATE VORBENCH_SOURCE_DIR="${C
                            VORBENCH_BINARY="$<TARGET_FILE:vorbench>")
 add_dependencies(experiment_cli_tests vorbench)
 gtest_discover_tests(experiment_cli_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# `vorbench paradigm` and `vorbench sweep-frequency` through the command line, on the built binary.
+add_executable(experiment_paradigm_cli_tests paradigm_cli_test.cpp)
+target_link_libraries(experiment_paradigm_cli_tests PRIVATE vorbench_experiment GTest::gtest_main)
+target_compile_definitions(experiment_paradigm_cli_tests PRIVATE
+                           VORBENCH_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           VORBENCH_BINARY="$<TARGET_FILE:vorbench>")
+add_dependencies(experiment_paradigm_cli_tests vorbench)
+gtest_discover_tests(experiment_paradigm_cli_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
