@@ -16,7 +16,9 @@
 // - network.mf.band_sigma_deg_s = 15, network.mf.peak_rate_hz = 300 (the paper gives neither):
 //   overlapping bands give each fibre enough spikes per trial for MF-VN learning to consolidate
 //   within the 300 trials, and the VN a graded drive.
-// - loop.mf_lead_ms = 45: the MF pattern (generated from the known head motion, as in the
+// - loop.afferent_lead_ms = 60 (the default, sensed inputs): the MF signal is v + 60 ms x dv/dt of
+//   the gyro, which arrives 15 ms late; the 45 ms below plus those 15 ms, checked on h150.
+// - loop.mf_lead_ms = 45 (loop.paper_inputs only): the MF pattern (generated from the known head motion, as in the
 //   paper) leads the head velocity by about the oculomotor plant's lag at 1 Hz (T2 = 50 ms:
 //   17 deg = 48 ms), which the MF-VN pathway, unlike the timed PF-PC pathway, cannot learn.
 //   (40 ms with the paper's PF-PC values; 45 with the calibrated rule below, measured over four
@@ -62,7 +64,8 @@ struct Calibration {
   // Weight of each teaching-input spike onto its IO cell (not in Table I), nS.
   double teaching_w_nS = 0.2;
   // Retinal slip that maps to a normalised error of 1 (the IO teaching input), as a fraction of
-  // the scenario's peak head velocity (errors beyond it saturate at 1).
+  // the peak head velocity (errors beyond it saturate at 1): the gyro's running estimate
+  // (engine/sensed_motion.h), or with loop.paper_inputs the scenario's peak.
   double error_full_scale_fraction = 0.1;
   // ... but never below this slip, deg/s: the output's own spike-count noise must not drive the
   // olive. At 3 deg/s (10% of a 30 deg/s scenario) that holds with the decoder below (~1 deg/s

@@ -187,7 +187,7 @@ std::vector<TrialTrace> surround_traces(double visual_gain, bool dark, int trial
   config.loop.visual_gain = visual_gain;
   config.loop.dark = dark;
   KinematicBackend head;
-  VorLoop loop(config, {Plane::kHorizontal, 90.0, 1.0}, head, 7, false, trials);
+  VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 90.0, 1.0), head, 7, false, trials);
   std::vector<TrialTrace> out(trials);
   for (auto& t : out) loop.run_trial(&t);
   return out;
@@ -196,7 +196,7 @@ std::vector<TrialTrace> surround_traces(double visual_gain, bool dark, int trial
 TEST(VisualSurround, AStationaryWorldIsTheDefaultBitForBit) {
   ExperimentConfig config;
   KinematicBackend head;
-  VorLoop loop(config, {Plane::kHorizontal, 90.0, 1.0}, head, 7, false, 3);
+  VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 90.0, 1.0), head, 7, false, 3);
   const auto explicit_one = surround_traces(1.0, false);
   for (const TrialTrace& want : explicit_one) {
     TrialTrace got;
@@ -247,13 +247,13 @@ TEST(VisualSurround, AStateContinuesWithAMotionOfAnotherPeriod) {
   const std::string path = ::testing::TempDir() + "/vor_loop_period_state.bin";
   {
     KinematicBackend head;
-    VorLoop loop(config, {Plane::kHorizontal, 90.0, 1.0}, head, 3, false, 2);
+    VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 90.0, 1.0), head, 3, false, 2);
     loop.run_trial(nullptr);
     loop.run_trial(nullptr);
     loop.save_state(path);
   }
   KinematicBackend head;
-  VorLoop loop(config, {Plane::kHorizontal, 90.0, 2.0}, head, 3, false, 4);
+  VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 90.0, 2.0), head, 3, false, 4);
   loop.load_state(path);
   TrialTrace t;
   const TrialSummary s = loop.run_trial(&t);
