@@ -231,7 +231,9 @@ void Network::step() {
     // Plasticity sees the spikes as delivered.
     if (learn) busy_wait_us(injected_load.learning_us);
     const bool learn_pfpc = learn && params_.pfpc_plasticity;
-    if (!gc_now_.empty()) pfpc_.on_pf_spikes(t, gc_now_, learn_pfpc);
+    static const std::vector<int> kNoPlasticSpikes;
+    if (!gc_now_.empty())
+      pfpc_.on_pf_spikes(t, gc_plastic_ ? gc_now_ : kNoPlasticSpikes, learn_pfpc);
     if (learn_pfpc) pfpc_.on_cf_spikes(t, io_spikes_);
     if (profile) times_.pfpc_ns += elapsed_ns(mark);
     const bool learn_mfvn = learn && params_.mfvn_plasticity;
@@ -298,6 +300,7 @@ void Network::state_sections(std::vector<StateSection>* out) {
   f->value("eps_agonist", &eps_ag_);
   f->value("eps_antagonist", &eps_ant_);
   f->value("gc_state", &gc_state_);
+  f->value("gc_plastic", &gc_plastic_);
   // Spikes of the last step, delivered at the start of the next one.
   f->sequence("pc_spikes", &pc_spikes_);
   f->sequence("pc_spike_times_ms", &pc_times_);

@@ -117,7 +117,11 @@ class Network {
   void set_inputs(double head_velocity_deg_s, double eps_agonist, double eps_antagonist);
   // The granular state to replay (engine/gc_state_generator.h), held until the next call; -1
   // (the default) runs the paper's clock.
-  void set_gc_state(int state) { gc_state_ = state; }
+  // `plastic` false: the state's PF spikes drive the PCs but are not seen by PF-PC plasticity.
+  void set_gc_state(int state, bool plastic = true) {
+    gc_state_ = state;
+    gc_plastic_ = plastic;
+  }
 
   // Advances the network to t_ms (rounded to the step grid) and returns the spike counts.
   SpikeCounts advance_to(double t_ms);
@@ -176,6 +180,7 @@ class Network {
   long long teaching_every_ = 8;
   double head_velocity_deg_s_ = 0, eps_ag_ = 0, eps_ant_ = 0;
   int gc_state_ = -1;
+  bool gc_plastic_ = true;
   bool recording_ = false;
   std::vector<SpikeEvent> raster_;
   ComponentTimes times_;

@@ -23,6 +23,8 @@ void SensedMotionParams::register_params(ParamRegistry& r, const std::string& p)
          "bands of the normalised signal radius the granular states split into (1: phase only)"});
   r.add(p + "band_width", &band_width,
         {0.01, 10, "", kSrc, "width of one radius band (a sinusoid's radius is 1)"});
+  r.add(p + "teach_once_per_visit", &teach_once_per_visit, kSrc,
+        "only a granular state's first step of each visit is plastic (PF-PC)");
   r.add(p + "min_radius", &min_radius,
         {0, 10, "", kSrc,
          "normalised signal radius below which the sensed phase is held (the head is still)"});

@@ -42,6 +42,11 @@ struct SensedMotionParams {
   // now relative to its running rms (band-limited noise). 1: the phase only.
   int magnitude_bands = 1;
   double band_width = 0.5;
+  // A state lasts several loop steps at frequencies below the granular layer's own (states x
+  // step = 1 s), and fires on each; with this on, only the first of them is plastic (PF-PC LTP
+  // and the PF trace the CF's LTD reads), so that each state is taught once per visit, as at
+  // 1 Hz, whatever the frequency (docs/results.md#any-head-motion-from-what-the-head-senses).
+  bool teach_once_per_visit = true;
 
   void validate(const std::string& prefix = "sensed.") const;
   void register_params(ParamRegistry& registry, const std::string& prefix);

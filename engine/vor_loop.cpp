@@ -152,7 +152,7 @@ void VorLoop::set_network_inputs(long long k, double slip, double* eps_ag, doubl
       in = sensed_history_[std::min<long long>(j,
                                                static_cast<long long>(sensed_history_.size()) - 1)];
     mf_deg_s = in.mf_deg_s;
-    network_.set_gc_state(in.gc_state);
+    network_.set_gc_state(in.gc_state, !(config_.loop.sensed.teach_once_per_visit && in.repeat));
     const Calibration& cal = config_.network.calibration;
     error_full_scale_deg_s_ = cal.error_full_scale_deg_s(in.peak_deg_s);
     decoder_alpha_ = cal.decoder_alpha_deg_s_per_spike(in.peak_deg_s);
@@ -225,10 +225,11 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
   if (!config_.loop.paper_inputs) {
     sensed_.update(s.gyro_velocity_deg_s(motion_.plane));
     const int states = config_.network.gc.states;
+    const int state = sensed_.granular_state(states);
+    const bool repeat = !sensed_history_.empty() && sensed_history_.back().gc_state == state;
     sensed_history_.push_back({sensed_.velocity_deg_s() + config_.loop.afferent_lead_ms * 1e-3 *
                                                               sensed_.acceleration_deg_s2(),
-                               sensed_.granular_state(states),
-                               sensed_.peak_velocity_estimate_deg_s()});
+                               state, sensed_.peak_velocity_estimate_deg_s(), repeat});
   }
   const double head = s.head_velocity_deg_s(motion_.plane);
   const double eye_v = s.eye_velocity_deg_s(motion_.plane);

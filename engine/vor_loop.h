@@ -167,6 +167,7 @@ class VorLoop {
     double mf_deg_s = 0;
     int gc_state = 0;
     double peak_deg_s = 0;
+    bool repeat = false;  // the same granular state as the sample before
   };
   SensedMotion sensed_;
   std::vector<SensedSample> sensed_history_;

@@ -16,7 +16,7 @@ seed: 1
 backend: kinematic
 # The granular layer's states split into 3 bands of the signal's size relative to its running
 # rms (loop.sensed.magnitude_bands, engine/sensed_motion.h): a motion whose size varies needs them
-# (measured over trials 21-60: slip ratio 0.30 with 3 bands, 0.54 with the default 1, which keeps
+# (measured over trials 21-60: slip ratio 0.27 with 3 bands; 0.54 with the default 1, which keeps
 # the finer phase resolution a sinusoid learns best with; docs/results.md#any-head-motion-from-what-the-head-senses).
 loop:
   sensed:

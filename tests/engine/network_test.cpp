@@ -218,5 +218,24 @@ TEST(Network, PurkinjeModelsAreMadeByName) {
   EXPECT_EQ(full.pc().substep_count(), make_pc_layer("pc_full", p, 1, p.dt_ms)->substep_count());
 }
 
+// A granular state held for several steps drives the PCs on each but, marked not plastic after
+// its first, is taught once (loop.sensed.teach_once_per_visit): LTP of one PF spike per cell.
+TEST(Network, ANonPlasticGranularStateDrivesButDoesNotTeach) {
+  auto ltp_after = [](bool plastic_repeats) {
+    NetworkParams p;
+    p.pfpc.alpha_nS = 0.0;  // LTP only: nothing else moves the weights
+    Network n(p, 1);
+    const double w0 = n.pfpc().weight(20, 0);
+    for (int k = 0; k < 4; ++k) {
+      n.set_gc_state(5, k == 0 || plastic_repeats);  // state 5: GCs 20-23
+      n.advance_to((k + 1) * p.gc.state_ms);
+    }
+    return n.pfpc().weight(20, 0) - w0;
+  };
+  const double beta = NetworkParams{}.pfpc.beta_nS;
+  EXPECT_NEAR(ltp_after(true), 4 * beta, 1e-12);
+  EXPECT_NEAR(ltp_after(false), beta, 1e-12);
+}
+
 }  // namespace
 }  // namespace vorbench
