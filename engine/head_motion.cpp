@@ -14,7 +14,6 @@ namespace vorbench {
 namespace {
 
 constexpr double kScanStepS = 1e-3;
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 std::string num(double v) { return format_number(v, 6); }
 
