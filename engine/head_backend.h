@@ -74,6 +74,13 @@ class HeadBackend {
   // Eyes to zero velocity, neck held. Safe to call more than once.
   virtual void stop() = 0;
 
+  // Optional: a visual surround that really moves, at `velocity_ratio` x the head's velocity in
+  // the motion's plane (about the neck joint of that plane), so that cameras see what the
+  // gain-adaptation paradigms demand (loop.visual_gain G: ratio 1 - G). Called before start().
+  // Returns false when this backend has no surround it can move (its slip is then computed by
+  // the loop alone; optical flow would not see the surround's motion).
+  virtual bool set_surround_velocity_ratio(double /*velocity_ratio*/) { return false; }
+
   // Optional cameras. Returns false when this backend has no such camera.
   virtual bool capture(Camera /*camera*/, CameraFrame* /*frame*/) { return false; }
 

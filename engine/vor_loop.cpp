@@ -116,6 +116,9 @@ VorLoop::VorLoop(const ExperimentConfig& config, const HeadMotion& motion, HeadB
     const GcParams& gc = config.network.gc;
     native_clock_ = std::fabs(period_s_ - gc.trial_ms() * 1e-3) < 1e-9;
   }
+  // The surround is the environment: where the backend can move it (sim's textured target), the
+  // cameras see the paradigm's world; the loop's encoder slip subtracts it either way.
+  surround_moves_ = backend_.set_surround_velocity_ratio(1.0 - config.loop.visual_gain);
   backend_.start(motion_);
 }
 

@@ -116,6 +116,9 @@ class VorLoop {
   // normalised error of 1, and eq. (2)'s alpha (from the sensed motion, or with paper inputs
   // from the scenario's peak).
   double error_full_scale_deg_s() const { return error_full_scale_deg_s_; }
+  // True when the backend moves a real surround at (1 - loop.visual_gain) x head velocity
+  // (HeadBackend::set_surround_velocity_ratio), so its cameras see the paradigm's world.
+  bool surround_moves() const { return surround_moves_; }
   double decoder_alpha_deg_s_per_spike() const { return decoder_alpha_; }
 
   // Stops the eyes (also on errors).
@@ -173,7 +176,8 @@ class VorLoop {
   std::vector<SensedSample> sensed_history_;
   long long mf_delay_steps_ = 0;  // the technological delay, in loop steps
   double period_s_ = 0;           // paper inputs: the clock's period (the motion's)
-  bool native_clock_ = false;     // paper inputs with the paper's own period (states x state_ms)
+  bool surround_moves_ = false;
+  bool native_clock_ = false;  // paper inputs with the paper's own period (states x state_ms)
   void set_network_inputs(long long k, double slip, double* eps_ag, double* eps_ant);
   QuickPhaseState quick_phase_;
   double eye_deg_ = 0;                // the eye's position at the last robot step

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "common/atomic_file.h"
+#include "common/number_format.h"
 #include "engine/state_io.h"
 #include "experiment/run_dir.h"
 #include "experiment/scenario.h"
@@ -223,6 +224,12 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     VorLoop loop(config, sc.motion(), *backend, sc.seed, realtime,
                  provenance.first_trial - 1 + sc.trials);
     if (state) loop.load_state(sc.load_state, *state);
+    if (o.error_source == "flow" && config.loop.visual_gain != 1.0 && !loop.surround_moves())
+      throw std::invalid_argument(
+          "--error-source flow with loop.visual_gain=" + format_number(config.loop.visual_gain) +
+          ": the " + sc.backend +
+          " backend cannot move a visual surround, so the cameras would not see the paradigm's "
+          "world. Fix: --backend sim, or --error-source encoders");
 #if VORBENCH_WITH_VISION
     vision::RunVisionOptions vo;
     vo.flow_every = o.flow_every;

@@ -509,6 +509,10 @@ ModelBuildResult Builder::build() {
   Eigen::Isometry3d target_pose = Eigen::Isometry3d::Identity();
   target_pose.linear() = target_axes;
   target_pose.translation() = target_centre;
+  // The target and its surround are one mocap body at the world's origin (its geoms keep their
+  // world poses): the sim backend turns it with the head for the gain-adaptation paradigms
+  // (a surround at (1 - G) x head velocity), so the eye cameras see the world the paradigm makes.
+  x += "    <body name=\"surround\" mocap=\"true\" pos=\"0 0 0\">\n";
   x += "    <geom name=\"target\" type=\"plane\" " + pose_attrs(target_pose) + " size=\"" +
        vec3(o_.target_width_m / 2, o_.target_height_m / 2, 0.05) +
        "\" material=\"target\" group=\"3\" contype=\"0\" conaffinity=\"0\"/>\n";
@@ -547,6 +551,7 @@ ModelBuildResult Builder::build() {
     plane("target_top", top, -up, optical, half_w, d);
     plane("target_bottom", bottom, up, optical, half_w, d);
   }
+  x += "    </body>\n";
   // Third person: in front of the face and to the robot's left, tracking the head.
   const Eigen::Vector3d scene_cam =
       head_at_zero + 0.5 * optical + 0.22 * target_axes.col(0) + Eigen::Vector3d(0, 0, 0.16);

@@ -57,6 +57,14 @@ struct SimBackend::Impl {
   int gyro_adr = 0;
   int camera_ids[3]{};                // left eye, right eye, scene
   double neck_lo[3]{}, neck_hi[3]{};  // MuJoCo joint ranges, rad
+  int neck_joint[3]{};                // joint ids
+
+  // The visual surround (the builder's mocap body "surround": the textured target box) turns
+  // about the driven neck joint's axis by surround_ratio x that joint's excursion from its start.
+  int surround_mocap = -1;
+  double surround_ratio = 0.0;
+  double surround_axis[3]{}, surround_anchor[3]{};  // world, at the start pose
+  double surround_q0_rad = 0.0;
 
   HeadMotion motion;
   bool started = false;
@@ -71,7 +79,7 @@ struct SimBackend::Impl {
   void apply_controls() {
     const double h = m->opt.timestep;
     // Neck: the plane's joint follows the motion, the others hold zero.
-    const int driven = motion.plane == Plane::kHorizontal ? 2 : 0;
+    const int driven = driven_neck();
     const double time = t();
     for (int i = 0; i < 3; ++i) {
       double q = 0.0, qd = 0.0, qdd = 0.0;
@@ -128,8 +136,24 @@ struct SimBackend::Impl {
   void physics_step() {
     apply_controls();
     mj_step2(m, d);
+    place_surround();  // before the position stage, so cameras see the surround of this state
     mj_step1(m, d);
     ++steps;
+  }
+
+  int driven_neck() const { return motion.plane == Plane::kHorizontal ? 2 : 0; }
+
+  // Rotation about the axis through the anchor: orientation R, position anchor - R anchor (the
+  // body's frame is the world's in the built model).
+  void place_surround() {
+    if (surround_mocap < 0 || surround_ratio == 0.0) return;
+    const double angle = surround_ratio * (d->qpos[neck_qpos[driven_neck()]] - surround_q0_rad);
+    mjtNum* quat = d->mocap_quat + 4 * surround_mocap;
+    mjtNum* pos = d->mocap_pos + 3 * surround_mocap;
+    mju_axisAngle2Quat(quat, surround_axis, angle);
+    mjtNum rotated[3];
+    mju_rotVecQuat(rotated, surround_anchor, quat);
+    for (int i = 0; i < 3; ++i) pos[i] = surround_anchor[i] - rotated[i];
   }
 
   HeadState read_state() const {
@@ -187,6 +211,7 @@ SimBackend::SimBackend(const SimBackendOptions& options) : impl_(std::make_uniqu
     const int j = require_id(s.m, mjOBJ_JOINT, name, path, "joint");
     s.neck_qpos[i] = s.m->jnt_qposadr[j];
     s.neck_dof[i] = s.m->jnt_dofadr[j];
+    s.neck_joint[i] = j;
     s.neck_lo[i] = s.m->jnt_range[2 * j];
     s.neck_hi[i] = s.m->jnt_range[2 * j + 1];
     s.neck_pos_act[i] = require_id(s.m, mjOBJ_ACTUATOR, name + "_position", path, "actuator");
@@ -204,6 +229,8 @@ SimBackend::SimBackend(const SimBackendOptions& options) : impl_(std::make_uniqu
     s.pan_act[i] =
         require_id(s.m, mjOBJ_ACTUATOR, std::string(pans[i]) + "_velocity", path, "actuator");
   }
+  if (const int body = mj_name2id(s.m, mjOBJ_BODY, "surround"); body >= 0)
+    s.surround_mocap = s.m->body_mocapid[body];
   const int gyro = require_id(s.m, mjOBJ_SENSOR, "head_gyro", path, "sensor");
   s.gyro_adr = s.m->sensor_adr[gyro];
   const char* cams[3] = {"left_eye", "right_eye", "scene"};
@@ -231,7 +258,7 @@ HeadState SimBackend::start(const HeadMotion& motion) {
   s.command = {};
   s.vergence_target_rad = s.o.vergence_deg * kRadPerDeg;
   mj_resetData(s.m, s.d);
-  const int driven = motion.plane == Plane::kHorizontal ? 2 : 0;
+  const int driven = s.driven_neck();
   s.d->qpos[s.neck_qpos[driven]] =
       std::clamp(kNeckJoints[driven].sign * motion.position_deg(0.0) * kRadPerDeg,
                  s.neck_lo[driven], s.neck_hi[driven]);
@@ -245,8 +272,28 @@ HeadState SimBackend::start(const HeadMotion& motion) {
   s.d->qpos[s.pan_qpos[0]] = version_rad + 0.5 * s.vergence_target_rad;
   s.d->qpos[s.pan_qpos[1]] = version_rad - 0.5 * s.vergence_target_rad;
   mj_forward(s.m, s.d);
+  // The surround starts where the model put it and turns about the driven joint as it is now.
+  const int j = s.neck_joint[driven];
+  for (int i = 0; i < 3; ++i) {
+    s.surround_axis[i] = s.d->xaxis[3 * j + i];
+    s.surround_anchor[i] = s.d->xanchor[3 * j + i];
+  }
+  s.surround_q0_rad = s.d->qpos[s.neck_qpos[driven]];
   s.started = true;
   return s.read_state();
+}
+
+bool SimBackend::set_surround_velocity_ratio(double velocity_ratio) {
+  Impl& s = *impl_;
+  if (!std::isfinite(velocity_ratio))
+    throw std::invalid_argument("sim: surround velocity ratio must be finite");
+  if (velocity_ratio != 0.0 && s.surround_mocap < 0) {
+    throw SimError("sim: " + s.o.model_path +
+                   " has no mocap body 'surround', so its target cannot move with the head "
+                   "(loop.visual_gain != 1). Fix: rebuild the model with `vorbench model build`");
+  }
+  s.surround_ratio = velocity_ratio;
+  return true;
 }
 
 HeadState SimBackend::step(const EyeVelocityCommand& command, double dt_s) {

@@ -83,6 +83,10 @@ class SimBackend final : public HeadBackend {
   // dt_s must be a whole number of physics steps (throws std::invalid_argument otherwise).
   HeadState step(const EyeVelocityCommand& command, double dt_s) override;
   void stop() override;
+  // The textured target box (the model's mocap body "surround") turns about the driven neck
+  // joint's axis at velocity_ratio x the head's velocity; 0 keeps it still. A ratio other than 0
+  // on a model without that body throws SimError.
+  bool set_surround_velocity_ratio(double velocity_ratio) override;
   // Renders the current state (OSMesa; the context is made on first use, 0.1-0.4 s).
   bool capture(Camera camera, CameraFrame* frame) override;
 

@@ -245,5 +245,46 @@ TEST(SimRender, SceneCameraShowsTheEyesMove) {
   EXPECT_LT(changed, ahead.rgb.size() / 3 / 50);
 }
 
+// The gain-adaptation surround (loop.visual_gain G: ratio 1 - G) turns about the neck's yaw axis
+// with the head: in its frame the eye has turned by (1 - ratio) x the head's excursion, so the
+// image moves by the pinhole projection of that smaller turn (0 at ratio 1: a head-fixed world).
+TEST(SimRender, MovingSurroundShiftsTheImageByTheRelativeTurn) {
+  const double root = models::ModelBuildOptions{}.root_height_m;
+  const models::ModelBuildOptions build;
+  for (const double ratio : {0.0, 0.5, 1.0}) {
+    SCOPED_TRACE("ratio " + std::to_string(ratio));
+    SimBackend backend{SimBackendOptions{}};
+    EXPECT_TRUE(backend.set_surround_velocity_ratio(ratio));
+    // 1 Hz, 62.8 deg/s peak: a 10 deg swing; eyes still in the head.
+    const HeadState s0 = backend.start(HeadMotion::sinusoid(Plane::kHorizontal, 62.83, 1.0));
+    CameraFrame before, after;
+    ASSERT_TRUE(backend.capture(Camera::kLeftEye, &before));
+    HeadState s1 = s0;
+    for (int i = 0; i < 250; ++i) s1 = backend.step(EyeVelocityCommand{}, 0.001);
+    ASSERT_TRUE(backend.capture(Camera::kLeftEye, &after));
+    const double turn_deg = s1.neck_deg[2] - s0.neck_deg[2];
+    ASSERT_GT(std::fabs(turn_deg), 8.0);
+    const Eigen::Matrix4d e0 =
+        test::sim_eye_in_world(true, 0, 0, s0.neck_deg[2], 0, s0.eyes_deg[1], s0.eyes_deg[2], root);
+    const Eigen::Matrix4d e1 =
+        test::sim_eye_in_world(true, 0, 0, s0.neck_deg[2] + (1.0 - ratio) * turn_deg, 0,
+                               s1.eyes_deg[1], s1.eyes_deg[2], root);
+    const Eigen::Vector3d seen =
+        e0.block<3, 1>(0, 3) + build.target_distance_m * e0.block<3, 1>(0, 2);
+    const Eigen::Vector3d in_turned =
+        e1.block<3, 3>(0, 0).transpose() * (seen - e1.block<3, 1>(0, 3));
+    const double exact_px = before.fx_px * in_turned.x() / in_turned.z();
+    EXPECT_NEAR(patch_shift_px(before, after, 70), exact_px, 0.75);
+    if (ratio == 1.0) {
+      EXPECT_NEAR(exact_px, 0.0, 0.5);
+    }
+  }
+}
+
+TEST(SimBackendInput, SurroundRatioMustBeFinite) {
+  SimBackend backend{SimBackendOptions{}};
+  EXPECT_THROW(backend.set_surround_velocity_ratio(std::nan("")), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace vorbench::sim
