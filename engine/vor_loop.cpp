@@ -260,8 +260,21 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
   }
 }
 
+SupervisorParams VorLoop::effective_supervisor() const {
+  SupervisorParams sp = config_.supervisor;
+  // Eq. 31 bounds the lead by what the network's inputs allow. The paper's MF input is the
+  // stimulus itself, known ahead, so the network may lead by rtgap (85 ms). Sensed inputs are
+  // the gyro's samples a technological delay old: the network cannot lead the robot by more than
+  // that delay, and Table III's levels are fractions of that smaller bound (else a gap that can
+  // never exceed 16 ms would keep the learning off for good: level 2 below 25.5 ms).
+  if (!config_.loop.paper_inputs)
+    sp.rtgap_ms =
+        std::min(sp.rtgap_ms, static_cast<double>(mf_delay_steps_) * config_.loop.step_ms);
+  return sp;
+}
+
 void VorLoop::run_realtime(long long end, TrialTrace* tr) {
-  const SupervisorParams& sp = config_.supervisor;
+  const SupervisorParams sp = effective_supervisor();
   double last_wall = clock_->now_s();
   if (wall_start_s_ < 0) wall_start_s_ = last_wall - static_cast<double>(robot_step_) * step_s_;
   int last_level = 1;

@@ -119,6 +119,9 @@ class VorLoop {
   // True when the backend moves a real surround at (1 - loop.visual_gain) x head velocity
   // (HeadBackend::set_surround_velocity_ratio), so its cameras see the paradigm's world.
   bool surround_moves() const { return surround_moves_; }
+  // The RT supervisor's parameters as this loop applies them: rtgap is the lead the inputs
+  // allow (the paper's 85 ms; with sensed inputs the technological delay).
+  SupervisorParams effective_supervisor() const;
   double decoder_alpha_deg_s_per_spike() const { return decoder_alpha_; }
 
   // Stops the eyes (also on errors).

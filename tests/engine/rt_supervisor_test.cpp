@@ -328,6 +328,27 @@ TEST(RtSupervisor, WithSensedInputsTheNetworkWaitsForTheGyro) {
   for (const StepRecord& r : run.steps) largest = std::max(largest, r.gap_ms);
   EXPECT_LE(largest, 8 * kStepS * 1e3 + 1e-6);
   EXPECT_GT(largest, 6 * kStepS * 1e3);  // and it does run ahead, up to that bound
+  // Table III's levels are fractions of that bound (8 steps = 16 ms, not the paper's 85 ms):
+  // level 1 from 16 x 0.3 = 4.8 ms, so a fast network learns (with 85 ms it could never reach
+  // level 1's 25.5 ms and would stay at level 2, learning off, for good).
+  const double bound_ms = 8 * kStepS * 1e3;
+  int learning_steps = 0, weight_changes = 0;
+  for (const StepRecord& r : run.steps) {
+    int expected = 4;
+    if (r.gap_ms >= bound_ms)
+      expected = 0;
+    else if (r.gap_ms >= bound_ms * 0.30)
+      expected = 1;
+    else if (r.gap_ms >= bound_ms * 0.10)
+      expected = 2;
+    else if (r.gap_ms >= bound_ms * 0.05)
+      expected = 3;
+    EXPECT_EQ(r.level, expected) << "step " << r.step << " gap " << r.gap_ms;
+    learning_steps += r.level == 1;
+    weight_changes += !r.weights_unchanged;
+  }
+  EXPECT_GT(learning_steps, 0.95 * static_cast<double>(run.steps.size()));
+  EXPECT_GT(weight_changes, 100);
 }
 
 }  // namespace
