@@ -1,7 +1,8 @@
 // Registers the `yarp` head backend (robot/yarp_backend.h) with the backend registry, so that
 // `vorbench run --backend yarp [--yarp-server HOST:PORT] [--robot /icub]` drives a YARP head.
 // Options read: yarp_server, robot, cameras ("true": read <robot>/cam/left|right), record_dir
-// (record the session in yarpdatadumper's layout there; `vorbench run` sets <out>/yarp_session).
+// (record the session in yarpdatadumper's layout there; `vorbench run` sets <out>/yarp_session),
+// velocity_source (auto | encoders | stateext | gyro, robot/yarp_backend.h VelocitySource).
 #include "experiment/backend_registry.h"
 #include "robot/yarp_backend.h"
 
@@ -17,6 +18,9 @@ const vorbench::experiment::BackendRegistration kYarpBackend{
       }
       if (auto it = o.find("cameras"); it != o.end()) y.cameras = it->second == "true";
       if (auto it = o.find("record_dir"); it != o.end()) y.record_dir = it->second;
+      if (auto it = o.find("velocity_source"); it != o.end()) {
+        y.velocity_source = vorbench::robot::parse_velocity_source(it->second);
+      }
       return vorbench::robot::make_yarp_backend(y);
     }};
 

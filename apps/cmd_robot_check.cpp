@@ -51,6 +51,12 @@ void check(const CheckArgs& args) {
   const double dt = args.dt_ms / 1000.0;
   const int steps = static_cast<int>(std::lround(args.seconds / dt));
   double neck_error_sq = 0, slip_sq = 0, max_period = 0;
+  // The slip measured from each sensor (the eyes from the encoders, the head from the
+  // encoders or from the gyro) and the neck's swing from the encoders.
+  double slip_enc_sq = 0, slip_gyro_sq = 0, neck_min = 1e300, neck_max = -1e300;
+  int gyro_counted = 0;
+  const int axis = motion.plane == vorbench::Plane::kHorizontal ? 2 : 0;      // neck yaw / pitch
+  const int eye_axis = motion.plane == vorbench::Plane::kHorizontal ? 4 : 3;  // version / tilt
   int counted = 0, done = 0;
   auto last = std::chrono::steady_clock::now();
   const auto begin = last;
@@ -70,6 +76,15 @@ void check(const CheckArgs& args) {
       neck_error_sq += std::pow(neck - motion.position_deg(s.t_s), 2);
       slip_sq +=
           std::pow(s.head_velocity_deg_s(motion.plane) + s.eye_velocity_deg_s(motion.plane), 2);
+      const vorbench::robot::SensedVelocities sensed = backend.sensed();
+      const double eye = sensed.encoders_deg_s[eye_axis];
+      slip_enc_sq += std::pow(sensed.encoders_deg_s[axis] + eye, 2);
+      if (sensed.have_gyro) {
+        slip_gyro_sq += std::pow(sensed.gyro_deg_s[axis] + eye, 2);
+        ++gyro_counted;
+      }
+      neck_min = std::min(neck_min, neck);
+      neck_max = std::max(neck_max, neck);
       ++counted;
     }
   } catch (...) {
@@ -86,6 +101,33 @@ void check(const CheckArgs& args) {
         "robot-check: neck tracking RMS %.3f deg; residual slip RMS %.2f deg/s "
         "(peak head velocity %.1f deg/s)\n",
         std::sqrt(neck_error_sq / counted), std::sqrt(slip_sq / counted), args.peak_deg_s);
+    char gyro_slip[64] = "none (no IMU)";
+    if (gyro_counted > 0) {
+      std::snprintf(gyro_slip, sizeof gyro_slip, "%.2f deg/s",
+                    std::sqrt(slip_gyro_sq / gyro_counted));
+    }
+    std::printf("robot-check: measured slip RMS %.2f deg/s from the encoders, %s from the gyro\n",
+                std::sqrt(slip_enc_sq / counted), gyro_slip);
+  }
+  for (const vorbench::robot::VelocityCheck& c : backend.velocity_checks()) {
+    std::printf(
+        "robot-check: trial %d: encoders %.2f deg/s RMS; stateExt:o %s (difference %.2f); gyro "
+        "%s (difference %.2f); neck amplitude %.2f of %.2f deg\n",
+        c.trial, c.encoder_rms_deg_s,
+        !c.have_state_ext ? "absent" : (c.state_ext_ok ? "agrees" : "DISAGREES"),
+        c.state_ext_error_rms_deg_s, !c.have_gyro ? "absent" : (c.gyro_ok ? "agrees" : "DISAGREES"),
+        c.gyro_error_rms_deg_s, c.measured_amplitude_deg, c.motion_amplitude_deg);
+  }
+  // The head must have moved: half the motion's swing at least.
+  const double wanted = 0.5 * (motion.position_extent_deg(motion.period_s()).max_deg -
+                               motion.position_extent_deg(motion.period_s()).min_deg);
+  const double swung = counted > 0 ? 0.5 * (neck_max - neck_min) : 0.0;
+  if (wanted >= 0.5 && swung < 0.5 * wanted) {
+    std::printf(
+        "robot-check: FAIL: the head did not move: the neck swung %.2f deg (encoders) where the "
+        "motion asks %.2f deg. Is the E-stop pressed or the board idle?\n",
+        swung, wanted);
+    vorbench::app::exit_code() = 1;
   }
   std::printf("robot-check: watchdog trips %d, reconnects %d%s%s\n", backend.watchdog_trips(),
               backend.reconnects(), backend.watchdog_trips() > 0 ? "; last: " : "",
@@ -118,6 +160,13 @@ const vorbench::app::CommandRegistration kRobotCheck{
           ->capture_default_str();
       cmd->add_option("--seconds", args->seconds, "Duration")->capture_default_str();
       cmd->add_option("--dt-ms", args->dt_ms, "Control step")->capture_default_str();
+      cmd->add_option_function<std::string>(
+             "--velocity-source",
+             [args](const std::string& v) {
+               args->backend.velocity_source = vorbench::robot::parse_velocity_source(v);
+             },
+             "auto (default), encoders, stateext or gyro")
+          ->check(CLI::IsMember({"auto", "encoders", "stateext", "gyro"}));
       cmd->callback([args] { check(*args); });
     }};
 

@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 
 struct CliRunOptions {
   std::vector<std::string> scenarios;
-  std::string backend, out, yarp_server, robot = "/icub";
+  std::string backend, out, yarp_server, robot = "/icub", velocity_source;
   int trials = 0;
   std::uint64_t seed = 0;
   bool seed_set = false, realtime = false, no_plots = false, force = false;
@@ -75,6 +75,11 @@ void add_run_options(CLI::App* cmd, CliRunOptions* o) {
   cmd->add_option("--set", o->sets, "override a scenario key: KEY=VALUE (repeatable)");
   cmd->add_option("--yarp-server", o->yarp_server, "YARP name server HOST:PORT (yarp backend)");
   cmd->add_option("--robot", o->robot, "YARP robot prefix (yarp backend)");
+  cmd->add_option("--velocity-source", o->velocity_source,
+                  "yarp backend: where joint and head velocities come from: auto (default: "
+                  "stateExt:o and the gyro while they agree with the encoders' derivative), "
+                  "encoders, stateext or gyro")
+      ->check(CLI::IsMember({"auto", "encoders", "stateext", "gyro"}));
   cmd->add_flag("--no-plots", o->no_plots, "skip the figures");
   cmd->add_flag("--save-state", o->save_state,
                 "write the learned state after the last trial to state_end.bin in the run "
@@ -128,6 +133,7 @@ RunOptions to_run_options(const CliRunOptions& c, const std::string& scenario) {
   r.load_state = c.load_state;
   if (!c.yarp_server.empty()) r.backend_options["yarp_server"] = c.yarp_server;
   r.backend_options["robot"] = c.robot;
+  if (!c.velocity_source.empty()) r.backend_options["velocity_source"] = c.velocity_source;
   return r;
 }
 

@@ -37,6 +37,9 @@ struct ServeArgs {
   double duration_s = 0.0;
   int max_connections = vorbench::robot::kDefaultMaxConnectionsPerPort;
   double idle_timeout_s = vorbench::robot::kDefaultIdleTimeoutS;
+  bool fake_state_ext = false;
+  bool fake_gyro = false;
+  bool freeze_neck = false;
 };
 
 // Any registered backend except the one that would talk to a robot itself.
@@ -93,6 +96,9 @@ void serve(const ServeArgs& args) {
   options.encoder_resolution_deg = args.encoder_resolution_deg;
   options.velocity_timeout_ms = args.velocity_timeout_ms;
   options.connection_limits = limits;
+  options.fake_state_ext = args.fake_state_ext;
+  options.fake_gyro = args.fake_gyro;
+  options.neck_frozen = args.freeze_neck;
   vorbench::robot::HeadEmulator emulator(*backend, options);
   emulator.start();
   for (const auto& c : emulator.ports()) {
@@ -165,6 +171,14 @@ const vorbench::app::CommandRegistration kServe{
                       "A peer that sent part of a message and then nothing for this long is "
                       "dropped")
           ->capture_default_str();
+      cmd->add_flag("--fake-stateext", args->fake_state_ext,
+                    "Fault: stateExt:o reports velocities 0.0 (valid) while the joints move, as "
+                    "YARP's fakeMotionControl does");
+      cmd->add_flag("--fake-gyro", args->fake_gyro,
+                    "Fault: the IMU gyro is a ramp unrelated to the motion, as YARP's fakeIMU's");
+      cmd->add_flag("--freeze-neck", args->freeze_neck,
+                    "Fault: the neck ignores its commands (an E-stop pressed) while the board "
+                    "answers as usual");
       cmd->callback([args] { serve(*args); });
     }};
 

@@ -20,10 +20,24 @@ bool known_mode(std::int32_t mode) {
 
 List ok() { return {Value::vocab("ok")}; }
 List fail() { return {Value::vocab("fail")}; }
-List nak() { return {Value::vocab("nak")}; }
 
-bool is_vocab_at(const List& l, std::size_t i, std::string_view name) {
-  return i < l.size() && l[i].is_vocab(name);
+// A request word: a vocab ([get]) or the same word as a string (get), as `yarp rpc` sends
+// what is typed.
+bool is_word_at(const List& l, std::size_t i, std::string_view name) {
+  return i < l.size() && (l[i].is_vocab(name) || (l[i].is_string() && l[i].bytes == name));
+}
+
+Value mode_value(std::int32_t mode) {
+  Value v = Value::int32(mode);
+  v.type = ValueType::kVocab;
+  return v;
+}
+
+// A control mode given as a vocab or a word; 0 for anything else.
+std::int32_t mode_of(const Value& v) {
+  if (v.type == ValueType::kVocab) return static_cast<std::int32_t>(v.integer);
+  if (v.is_string() && v.bytes.size() <= 4) return vocab(v.bytes);
+  return 0;
 }
 
 // A joint index argument, or -1.
@@ -62,7 +76,7 @@ void HeadEmulator::start() {
     position_deg_.fill(0.0);
     position_deg_[kEyesTilt] = s.eyes_deg[0];
     position_deg_[kEyesVersion] = s.eyes_deg[1];
-    target_deg_ = position_deg_;
+    target_deg_ = requested_deg_ = position_deg_;
     CameraFrame probe;
     has_cameras_ = options_.cameras && backend_.capture(Camera::kLeftEye, &probe);
   }
@@ -171,116 +185,118 @@ void HeadEmulator::schedule(std::function<void()> apply) {
 }
 
 List HeadEmulator::on_rpc(const List& r) {
+  // As YARP's controlBoard_nws_yarp: requests as vocabs ([get] [axes]) or plain words (get
+  // axes, as typed into `yarp rpc`); a get reply echoes the request's words as they came,
+  // then [tsta] <seq> <time> (the last state:o envelope) and [ok]; anything not served is
+  // answered [fail].
   std::lock_guard<std::mutex> lock(mutex_);
-  const bool get = is_vocab_at(r, 0, "get");
-  const bool set = is_vocab_at(r, 0, "set");
-  if (!get && !set) return nak();
+  const bool get = is_word_at(r, 0, "get");
+  const bool set = is_word_at(r, 0, "set");
+  if (!get && !set) return fail();
   auto with_tail = [&](List reply) {
     for (Value& v : stamp_tail()) reply.push_back(std::move(v));
     reply.push_back(Value::vocab("ok"));
     return reply;
   };
+  auto is = [&](std::size_t words, List values) {
+    List reply = {Value::vocab("is")};
+    for (std::size_t i = 1; i <= words && i < r.size(); ++i) reply.push_back(r[i]);
+    for (Value& v : values) reply.push_back(std::move(v));
+    return with_tail(std::move(reply));
+  };
+  auto joint_values = [&](const auto& values) {
+    std::vector<double> out(values.begin(), values.end());
+    return Value::of_doubles(out);
+  };
   if (get) {
-    if (is_vocab_at(r, 1, "prot")) {
-      return {Value::vocab("prot"), Value::int32(kControlBoardProtocolMajor),
+    if (is_word_at(r, 1, "prot")) {
+      return {r[1], Value::int32(kControlBoardProtocolMajor),
               Value::int32(kControlBoardProtocolMinor), Value::int32(0), Value::vocab("ok")};
     }
-    if (is_vocab_at(r, 1, "axes")) {
-      return with_tail({Value::vocab("is"), Value::vocab("axes"), Value::int32(kHeadAxes)});
-    }
-    if (is_vocab_at(r, 1, "encs")) {
-      std::vector<double> q(kHeadAxes);
+    if (is_word_at(r, 1, "axes")) return is(1, {Value::int32(kHeadAxes)});
+    if (is_word_at(r, 1, "encs")) {
+      std::array<double, kHeadAxes> q{};
       for (int j = 0; j < kHeadAxes; ++j) q[j] = quantised(position_deg_[j]);
-      return with_tail({Value::vocab("is"), Value::vocab("encs"), Value::of_doubles(q)});
+      return is(1, {joint_values(q)});
     }
-    if (is_vocab_at(r, 1, "enc")) {
-      const int j = joint_at(r, 2);
-      if (j < 0) return fail();
-      return with_tail(
-          {Value::vocab("is"), Value::vocab("enc"), Value::float64(quantised(position_deg_[j]))});
-    }
-    if (is_vocab_at(r, 1, "vels")) {
-      std::vector<double> v(reference_speed_deg_s_.begin(), reference_speed_deg_s_.end());
-      return {Value::vocab("is"), Value::vocab("vels"), Value::of_doubles(v), Value::vocab("ok")};
-    }
-    if (is_vocab_at(r, 1, "icmd") && is_vocab_at(r, 2, "cmds")) {
+    if (is_word_at(r, 1, "vels")) return is(1, {joint_values(reference_speed_deg_s_)});
+    if (is_word_at(r, 1, "accs")) return is(1, {joint_values(reference_acceleration_deg_s2_)});
+    if (is_word_at(r, 1, "icmd") && is_word_at(r, 2, "cmds")) {
       List modes;
-      for (std::int32_t m : modes_) {
-        Value v = Value::int32(m);
-        v.type = ValueType::kVocab;
-        modes.push_back(v);
-      }
-      return {Value::vocab("is"), Value::vocab("icmd"), Value::vocab("cmds"), Value::of_list(modes),
-              Value::vocab("ok")};
+      for (std::int32_t m : modes_) modes.push_back(mode_value(m));
+      return with_tail({Value::vocab("is"), r[2], Value::of_list(modes)});
     }
-    if (is_vocab_at(r, 1, "icmd") && is_vocab_at(r, 2, "cmod")) {
+    if (is_word_at(r, 1, "icmd") && is_word_at(r, 2, "cmod")) {
       const int j = joint_at(r, 3);
       if (j < 0) return fail();
-      Value m = Value::int32(modes_[j]);
-      m.type = ValueType::kVocab;
-      return {Value::vocab("is"), Value::vocab("icmd"), Value::vocab("cmod"), m,
-              Value::vocab("ok")};
+      return with_tail({Value::vocab("is"), r[3], mode_value(modes_[j])});
     }
-    auto done = [&](int j) { return std::abs(target_deg_[j] - position_deg_[j]) < 0.1; };
-    if (is_vocab_at(r, 1, "don")) {
-      const int j = joint_at(r, 2);
-      if (j < 0) return fail();
-      return {Value::vocab("is"), Value::vocab("don"), Value::int32(done(j) ? 1 : 0),
-              Value::vocab("ok")};
-    }
-    if (is_vocab_at(r, 1, "dons")) {
+    auto done = [&](int j) {
+      return std::abs(requested_deg_[j] - position_deg_[j]) < 0.1 &&
+             std::abs(target_deg_[j] - position_deg_[j]) < 0.1;
+    };
+    if (is_word_at(r, 1, "dons")) {
       bool all = true;
       for (int j = 0; j < kHeadAxes; ++j) all = all && done(j);
-      return {Value::vocab("is"), Value::vocab("dons"), Value::int32(all ? 1 : 0),
-              Value::vocab("ok")};
+      return is(1, {Value::int32(all ? 1 : 0)});
     }
-    if (is_vocab_at(r, 1, "llim")) {
-      const int j = joint_at(r, 2);
-      if (j < 0) return fail();
-      return {Value::vocab("is"),
-              Value::vocab("llim"),
-              Value::int32(j),
-              Value::float64(kHeadJointLimits[j].min_deg),
-              Value::float64(kHeadJointLimits[j].max_deg),
-              Value::vocab("ok")};
+    // Per-joint requests: <word> j; the reply does not echo j.
+    const int j = joint_at(r, 2);
+    if (j < 0) return fail();
+    const bool eye = j >= kEyesTilt;
+    if (is_word_at(r, 1, "enc")) return is(1, {Value::float64(quantised(position_deg_[j]))});
+    if (is_word_at(r, 1, "vel")) return is(1, {Value::float64(reference_speed_deg_s_[j])});
+    if (is_word_at(r, 1, "acc")) return is(1, {Value::float64(reference_acceleration_deg_s2_[j])});
+    if (is_word_at(r, 1, "don")) return is(1, {Value::int32(done(j) ? 1 : 0)});
+    if (is_word_at(r, 1, "llim")) {
+      return is(1, {Value::float64(kHeadJointLimits[j].min_deg),
+                    Value::float64(kHeadJointLimits[j].max_deg)});
     }
-    return nak();
+    if (is_word_at(r, 1, "vlim")) {
+      return is(1, {Value::float64(0.0), Value::float64(eye ? options_.eye_velocity_max_deg_s
+                                                            : options_.neck_velocity_max_deg_s)});
+    }
+    if (is_word_at(r, 1, "name")) return is(1, {Value::string(kHeadJointNames[j])});
+    return fail();
   }
   // set
-  if (is_vocab_at(r, 1, "icmd") && is_vocab_at(r, 2, "cmod")) {
-    const int j = joint_at(r, 3);
-    if (j < 0 || r.size() < 5 || r[4].type != ValueType::kVocab) return fail();
-    const auto mode = static_cast<std::int32_t>(r[4].integer);
-    if (!known_mode(mode)) return fail();
-    modes_[j] = mode;
-    target_deg_[j] = position_deg_[j];
+  auto hold = [this](int j) {
+    target_deg_[j] = requested_deg_[j] = position_deg_[j];
     velocity_command_deg_s_[j] = 0.0;
+  };
+  if (is_word_at(r, 1, "icmd") && is_word_at(r, 2, "cmod")) {
+    const int j = joint_at(r, 3);
+    const std::int32_t mode = r.size() > 4 ? mode_of(r[4]) : 0;
+    if (j < 0 || !known_mode(mode)) return fail();
+    modes_[j] = mode;
+    hold(j);
     return ok();
   }
-  if (is_vocab_at(r, 1, "icmd") && is_vocab_at(r, 2, "cmds")) {
+  if (is_word_at(r, 1, "icmd") && is_word_at(r, 2, "cmds")) {
     if (r.size() < 4 || !r[3].is_list() || r[3].list.size() != kHeadAxes) return fail();
     for (const Value& v : r[3].list) {
-      if (v.type != ValueType::kVocab || !known_mode(static_cast<std::int32_t>(v.integer))) {
-        return fail();
-      }
+      if (!known_mode(mode_of(v))) return fail();
     }
     for (int j = 0; j < kHeadAxes; ++j) {
-      modes_[j] = static_cast<std::int32_t>(r[3].list[j].integer);
-      target_deg_[j] = position_deg_[j];
-      velocity_command_deg_s_[j] = 0.0;
+      modes_[j] = mode_of(r[3].list[j]);
+      hold(j);
     }
     return ok();
   }
-  if (is_vocab_at(r, 1, "pos")) {
+  if (is_word_at(r, 1, "pos")) {
     const int j = joint_at(r, 2);
     if (j < 0 || r.size() < 4 || !r[3].is_number() || modes_[j] != kModePosition) return fail();
     const double deg = r[3].as_double("position");
+    requested_deg_[j] = deg;
     schedule([this, j, deg] { target_deg_[j] = deg; });
     return ok();
   }
-  if (is_vocab_at(r, 1, "poss")) {
+  if (is_word_at(r, 1, "poss")) {
     std::vector<double> q;
     if (!doubles_at(r, 2, kHeadAxes, &q)) return fail();
+    for (int j = 0; j < kHeadAxes; ++j) {
+      if (modes_[j] == kModePosition) requested_deg_[j] = q[j];
+    }
     schedule([this, q] {
       for (int j = 0; j < kHeadAxes; ++j) {
         if (modes_[j] == kModePosition) target_deg_[j] = q[j];
@@ -288,33 +304,40 @@ List HeadEmulator::on_rpc(const List& r) {
     });
     return ok();
   }
-  if (is_vocab_at(r, 1, "vel")) {
+  const bool speed = is_word_at(r, 1, "vel"), speeds = is_word_at(r, 1, "vels");
+  const bool accel = is_word_at(r, 1, "acc"), accels = is_word_at(r, 1, "accs");
+  if (speed || accel) {
     const int j = joint_at(r, 2);
     if (j < 0 || r.size() < 4 || !r[3].is_number()) return fail();
-    reference_speed_deg_s_[j] = std::abs(r[3].as_double("reference speed"));
+    (speed ? reference_speed_deg_s_ : reference_acceleration_deg_s2_)[j] =
+        std::abs(r[3].as_double("reference speed"));
     return ok();
   }
-  if (is_vocab_at(r, 1, "vels")) {
+  if (speeds || accels) {
     std::vector<double> v;
     if (!doubles_at(r, 2, kHeadAxes, &v)) return fail();
-    for (int j = 0; j < kHeadAxes; ++j) reference_speed_deg_s_[j] = std::abs(v[j]);
+    for (int j = 0; j < kHeadAxes; ++j) {
+      (speeds ? reference_speed_deg_s_ : reference_acceleration_deg_s2_)[j] = std::abs(v[j]);
+    }
     return ok();
   }
-  if (is_vocab_at(r, 1, "stop") || is_vocab_at(r, 1, "stos")) {
+  if (is_word_at(r, 1, "stop") || is_word_at(r, 1, "stos")) {
     // In order with the commands before it: a stop sent after a position move must not be
     // overtaken by that move (which would then run to its end).
-    const int only = is_vocab_at(r, 1, "stop") ? joint_at(r, 2) : -1;  // -1: every joint
+    const int only = is_word_at(r, 1, "stop") ? joint_at(r, 2) : -1;  // -1: every joint
+    for (int j = 0; j < kHeadAxes; ++j) {
+      if (only < 0 || j == only) requested_deg_[j] = position_deg_[j];
+    }
     schedule([this, only] {
       for (int j = 0; j < kHeadAxes; ++j) {
         if (only >= 0 && j != only) continue;
         velocity_command_deg_s_[j] = 0.0;
-        target_deg_[j] = position_deg_[j];
+        target_deg_[j] = requested_deg_[j] = position_deg_[j];
       }
     });
     return ok();
   }
-  if (is_vocab_at(r, 1, "vmo") || is_vocab_at(r, 1, "vmos")) return fail();  // stream them
-  return nak();
+  return fail();  // velocity moves are streamed on command:i; the rest is not served
 }
 
 List HeadEmulator::on_command(const List& r) {
@@ -383,7 +406,11 @@ void HeadEmulator::control_loop() {
     if (now - next > 10 * period) next = now;  // fell far behind (debugger, overload): resync
     try {
       tick(dt_s, now);
-      if (!streams_paused_) publish(wall_time_s());
+      // Stamped with the tick's due time, not when it ran: the joints advanced by exactly one
+      // period per tick, so a late tick (a loaded machine) must not make the encoders'
+      // derivative over the stamps jump, as a real board stamps its encoder reading.
+      const double late_s = std::chrono::duration<double>(Clock::now() - next).count();
+      if (!streams_paused_) publish(wall_time_s() - std::max(0.0, late_s));
     } catch (const std::exception& e) {
       // Said once, not 100 times a second.
       if (e.what() != last_error) {
@@ -416,6 +443,7 @@ void HeadEmulator::tick(double dt_s, Clock::time_point now) {
       v = std::clamp((target_deg_[j] - position_deg_[j]) / dt_s, -speed, speed);
     }
     demand[j] = std::clamp(v, -vmax, vmax);
+    if (options_.neck_frozen && j <= kNeckYaw) demand[j] = 0.0;
   }
   const std::array<double, kHeadAxes> previous_velocity = velocity_deg_s_;
   for (int j : {kNeckPitch, kNeckRoll, kNeckYaw, kEyesVergence}) {
@@ -452,12 +480,17 @@ void HeadEmulator::publish(double time_s) {
       a[j] = acceleration_deg_s2_[j];
     }
     state = encode_bottle(Value::of_doubles(q).list);
+    // Control and interaction modes go as plain integers (the vocab's value), as YARP's
+    // jointData carries them.
     List modes, interaction;
     for (std::int32_t m : modes_) {
-      Value mv = Value::int32(m);
-      mv.type = ValueType::kVocab;
-      modes.push_back(mv);
-      interaction.push_back(Value::vocab("stif"));
+      modes.push_back(Value::int32(m));
+      interaction.push_back(Value::int32(vocab("stif")));
+    }
+    if (options_.fake_state_ext) {
+      // As fakeMotionControl: velocities and accelerations 0.0, marked valid.
+      std::fill(v.begin(), v.end(), 0.0);
+      std::fill(a.begin(), a.end(), 0.0);
     }
     // jointData: joint pos/vel/acc, motor pos/vel/acc, torque, pwm, current, control and
     // interaction modes, each followed by its validity.
@@ -482,6 +515,7 @@ void HeadEmulator::publish(double time_s) {
       for (int j = 0; j < 3; ++j) {
         gyro[kGyroAxisForJoint[j]] = kGyroSignForJoint[j] * velocity_deg_s_[joint[j]];
       }
+      if (options_.fake_gyro) gyro.fill(static_cast<double>(state_sequence_.load() % 1000));
       return sensor(gyro[0], gyro[1], gyro[2]);
     };
     List measures = {

@@ -60,6 +60,17 @@ struct HeadEmulatorOptions {
   double neck_velocity_max_deg_s = 400.0;
   double default_reference_speed_deg_s = 10.0;  // position moves before [set] [vel]
   bool cameras = true;                          // offer camera ports when the backend captures
+  // Fault injection, to reproduce what real set-ups do (docs/robot.md, "Faults the emulator
+  // reproduces"):
+  // - fake_state_ext: stateExt:o reports joint (and motor) velocities and accelerations of 0.0
+  //   marked [ok] while the joints move, as YARP's fakeMotionControl does;
+  // - fake_gyro: the IMU's gyro is a ramp (+1 deg/s per message on each axis, wrapping at 1000),
+  //   unrelated to any motion, as YARP's fakeIMU's is;
+  // - neck_frozen: the neck ignores its commands and stays where it is while the board answers
+  //   as usual (an E-stop pressed, amplifiers off).
+  bool fake_state_ext = false;
+  bool fake_gyro = false;
+  bool neck_frozen = false;
   // Connections per port and how long a peer may take over a message (port_server.h).
   ConnectionLimits connection_limits;
 };
@@ -87,6 +98,11 @@ class HeadEmulator {
   // Fault injection: while paused, state:o, stateExt:o and the IMU send nothing (a stalled
   // robot), the control loop keeps running.
   void pause_streams(bool paused) { streams_paused_ = paused; }
+  // Fault injection: the neck stops following its commands (HeadEmulatorOptions::neck_frozen).
+  void freeze_neck(bool frozen) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    options_.neck_frozen = frozen;
+  }
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -120,6 +136,10 @@ class HeadEmulator {
   std::array<double, kHeadAxes> velocity_deg_s_{};
   std::array<double, kHeadAxes> acceleration_deg_s2_{};
   std::array<double, kHeadAxes> target_deg_{};
+  // The target of the last position request, set when it is received (target_deg_ is set
+  // after the command latency): [get] [don] is false from the request on.
+  std::array<double, kHeadAxes> requested_deg_{};
+  std::array<double, kHeadAxes> reference_acceleration_deg_s2_{};
   std::array<double, kHeadAxes> reference_speed_deg_s_{};
   std::array<double, kHeadAxes> velocity_command_deg_s_{};
   std::array<Clock::time_point, kHeadAxes> velocity_command_time_{};

@@ -100,6 +100,37 @@ class InterruptGuard {
 
 }  // namespace
 
+VelocitySource parse_velocity_source(const std::string& text) {
+  for (VelocitySource v : {VelocitySource::kAuto, VelocitySource::kEncoders,
+                           VelocitySource::kStateExt, VelocitySource::kGyro}) {
+    if (text == velocity_source_name(v)) return v;
+  }
+  throw std::invalid_argument("velocity source '" + text +
+                              "' is not one of auto, encoders, stateext, gyro. Fix: "
+                              "--velocity-source auto (the default) or one of the others");
+}
+
+const char* velocity_source_name(VelocitySource source) {
+  switch (source) {
+    case VelocitySource::kAuto:
+      return "auto";
+    case VelocitySource::kEncoders:
+      return "encoders";
+    case VelocitySource::kStateExt:
+      return "stateext";
+    case VelocitySource::kGyro:
+      return "gyro";
+  }
+  return "auto";
+}
+
+// Sums over one trial of the state:o messages, for the cross-check (VelocityCheck).
+struct CheckWindow {
+  int n = 0, ext_n = 0, gyro_n = 0;
+  double enc_sq = 0, ext_sq = 0, ext_err_sq = 0, gyro_sq = 0, gyro_err_sq = 0, track_sq = 0;
+  double p_min = 1e300, p_max = -1e300, w_min = 1e300, w_max = -1e300;
+};
+
 struct StateSample {
   std::array<double, kHeadAxes> position_deg{};
   std::array<double, kHeadAxes> velocity_deg_s{};
@@ -146,6 +177,11 @@ class YarpBackendImpl {
     std::lock_guard<std::mutex> lock(watchdog_mutex_);
     return watchdog_message_;
   }
+  SensedVelocities sensed() const;
+  std::vector<VelocityCheck> velocity_checks() const {
+    std::lock_guard<std::mutex> lock(sample_mutex_);
+    return checks_;
+  }
 
  private:
   std::string port_name(const std::string& suffix) const { return options_.robot_prefix + suffix; }
@@ -191,6 +227,9 @@ class YarpBackendImpl {
   std::array<double, kHeadAxes> start_pose() const;
   int motion_axis() const { return motion_.plane == Plane::kHorizontal ? kNeckYaw : kNeckPitch; }
   void watchdog_loop();
+  // With link_mutex_ held: when the trial window has ended, its VelocityCheck; the problem
+  // that must stop the run (empty when none).
+  std::string check_trial_window(double t_now);
 
   YarpBackendOptions options_;
   HostPort server_;
@@ -209,7 +248,15 @@ class YarpBackendImpl {
   std::array<double, kHeadAxes> ext_velocity_deg_s_{};
   Clock::time_point ext_received_{};
   std::array<double, 3> gyro_deg_s_{};
+  Clock::time_point gyro_received_{};
   bool have_gyro_ = false;
+  // The cross-check: sums of the trial so far (while checking_), verdicts of the last trial.
+  bool checking_ = false;
+  Clock::time_point check_anchor_{};
+  CheckWindow window_;
+  double window_end_s_ = 0.0;
+  bool ext_trusted_ = false, gyro_trusted_ = false;
+  std::vector<VelocityCheck> checks_;
   std::optional<CameraFrame> frames_[2];
 
   // The session in yarpdatadumper's layout (empty without record_dir).
@@ -414,13 +461,43 @@ void YarpBackendImpl::on_state(const Message& m, Clock::time_point received) {
   next.robot_time_s = robot_time;
   next.received = received;
   next.valid = true;
+  // The encoders' derivative over the robot's own time stamps (the envelope), not over when
+  // the messages happened to arrive. A repeated stamp keeps the previous velocity.
   const double dt = robot_time - state_.robot_time_s;
   if (state_.valid && dt > 1e-4 && dt < 0.5) {
     for (int j = 0; j < kHeadAxes; ++j) {
       next.velocity_deg_s[j] = (q[j] - state_.position_deg[j]) / dt;
     }
+  } else if (state_.valid && std::abs(dt) <= 1e-4) {
+    next.velocity_deg_s = state_.velocity_deg_s;
   }
+  const bool differentiated = state_.valid && dt > 1e-4 && dt < 0.5;
   state_ = next;
+  if (!checking_ || !differentiated) return;
+  const int axis = motion_axis();
+  const double enc = next.velocity_deg_s[axis];
+  const double wanted = motion_.position_deg(seconds(received - check_anchor_));
+  CheckWindow& w = window_;
+  ++w.n;
+  w.enc_sq += enc * enc;
+  w.track_sq += std::pow(q[axis] - wanted, 2);
+  w.p_min = std::min(w.p_min, q[axis]);
+  w.p_max = std::max(w.p_max, q[axis]);
+  w.w_min = std::min(w.w_min, wanted);
+  w.w_max = std::max(w.w_max, wanted);
+  const auto fresh = std::chrono::milliseconds(50);
+  if (received - ext_received_ < fresh) {
+    const double x = ext_velocity_deg_s_[axis];
+    ++w.ext_n;
+    w.ext_sq += x * x;
+    w.ext_err_sq += (x - enc) * (x - enc);
+  }
+  if (have_gyro_ && received - gyro_received_ < fresh) {
+    const double g = gyro_deg_s_[axis - kNeckPitch];
+    ++w.gyro_n;
+    w.gyro_sq += g * g;
+    w.gyro_err_sq += (g - enc) * (g - enc);
+  }
 }
 
 void YarpBackendImpl::on_state_ext(const Message& m, Clock::time_point received) {
@@ -439,7 +516,7 @@ void YarpBackendImpl::on_state_ext(const Message& m, Clock::time_point received)
   ext_received_ = received;
 }
 
-void YarpBackendImpl::on_imu(const Message& m, Clock::time_point) {
+void YarpBackendImpl::on_imu(const Message& m, Clock::time_point received) {
   const List b = decode_bottle(m.body);
   if (record_imu_) {
     const double rx = dumper_wall_time_s();
@@ -455,6 +532,7 @@ void YarpBackendImpl::on_imu(const Message& m, Clock::time_point) {
     const int axis = std::clamp(options_.gyro_axis[i], 0, 2);
     gyro_deg_s_[i] = options_.gyro_sign[i] * raw[axis];
   }
+  gyro_received_ = received;
   have_gyro_ = true;
 }
 
@@ -483,13 +561,22 @@ HeadState YarpBackendImpl::to_head_state(const StateSample& s, double t_s) const
     h.eyes_vel_deg_s[i] = s.velocity_deg_s[kEyesTilt + i];
   }
   std::lock_guard<std::mutex> lock(sample_mutex_);
-  if (Clock::now() - ext_received_ < std::chrono::milliseconds(50)) {
+  // The sources chosen by options_.velocity_source (yarp_backend.h, VelocitySource).
+  const VelocitySource source = options_.velocity_source;
+  const bool use_ext =
+      source == VelocitySource::kStateExt || (source == VelocitySource::kAuto && ext_trusted_);
+  if (use_ext && Clock::now() - ext_received_ < std::chrono::milliseconds(50)) {
     for (int i = 0; i < 3; ++i) {
       h.neck_vel_deg_s[i] = ext_velocity_deg_s_[kNeckPitch + i];
       h.eyes_vel_deg_s[i] = ext_velocity_deg_s_[kEyesTilt + i];
     }
   }
-  for (int i = 0; i < 3; ++i) h.gyro_deg_s[i] = have_gyro_ ? gyro_deg_s_[i] : h.neck_vel_deg_s[i];
+  const bool use_gyro = have_gyro_ && (source == VelocitySource::kGyro ||
+                                       (source == VelocitySource::kAuto && gyro_trusted_));
+  for (int i = 0; i < 3; ++i) {
+    h.gyro_deg_s[i] = use_gyro ? gyro_deg_s_[i] : h.neck_vel_deg_s[i];
+    if (source == VelocitySource::kGyro && have_gyro_) h.neck_vel_deg_s[i] = gyro_deg_s_[i];
+  }
   return h;
 }
 
@@ -547,7 +634,9 @@ void YarpBackendImpl::move_to_pose_unguarded(const std::array<double, kHeadAxes>
       stop_move_best_effort();
       throw MoveStopped(std::string("yarp backend: the head did not reach ") + what + " within " +
                         std::to_string(options_.homing_timeout_s) + " s (still " +
-                        std::to_string(worst) + " deg away); the move was stopped");
+                        std::to_string(worst) +
+                        " deg away); the move was stopped. Is the E-stop pressed or the board "
+                        "idle?");
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -605,6 +694,12 @@ HeadState YarpBackendImpl::start(const HeadMotion& motion) {
   std::lock_guard<std::mutex> lock(link_mutex_);
   armed_ = false;
   running_ = false;
+  {
+    std::lock_guard<std::mutex> samples(sample_mutex_);
+    checking_ = false;  // before motion_ changes: the state reader reads it while checking
+    ext_trusted_ = gyro_trusted_ = false;
+    checks_.clear();
+  }
   motion_ = motion;
   vergence_target_deg_ =
       std::clamp(newest_state().position_deg[kEyesVergence], options_.joint_limits[5].min_deg,
@@ -680,6 +775,7 @@ HeadState YarpBackendImpl::step(const EyeVelocityCommand& command, double dt_s) 
         "and their control modes restored");
   }
   std::array<double, kHeadAxes> v{};
+  std::string problem;
   {
     std::lock_guard<std::mutex> lock(link_mutex_);
     if (first_step_) {
@@ -690,6 +786,11 @@ HeadState YarpBackendImpl::step(const EyeVelocityCommand& command, double dt_s) 
                                         std::chrono::duration<double>(dt_s));
       last_command_ticks_ = anchor_wall_.time_since_epoch().count();
       armed_ = true;
+      std::lock_guard<std::mutex> samples(sample_mutex_);
+      check_anchor_ = anchor_wall_;
+      window_ = CheckWindow{};
+      window_end_s_ = std::max(motion_.trial_s(), 0.5);
+      checking_ = true;
     }
     if (auto problem = link_problem()) recover(*problem);
     const StateSample s = newest_state();
@@ -727,6 +828,11 @@ HeadState YarpBackendImpl::step(const EyeVelocityCommand& command, double dt_s) 
       send_velocities(v);
     }
     last_command_ticks_ = Clock::now().time_since_epoch().count();
+    problem = check_trial_window(seconds(Clock::now() - anchor_wall_));
+  }
+  if (!problem.empty()) {
+    stop();
+    throw std::runtime_error("yarp backend: " + problem + "; the joints were stopped");
   }
   // Paced to the wall clock: a step ends dt after the previous one was due. A loop that fell
   // behind gets its steps at once until it has caught up (it paces itself; the watchdog holds
@@ -737,10 +843,144 @@ HeadState YarpBackendImpl::step(const EyeVelocityCommand& command, double dt_s) 
   return to_head_state(newest_state(), t_s_);
 }
 
+std::string YarpBackendImpl::check_trial_window(double t_now) {
+  CheckWindow w;
+  VelocityCheck c;
+  {
+    std::lock_guard<std::mutex> lock(sample_mutex_);
+    if (t_now < window_end_s_) return "";
+    w = window_;
+    window_ = CheckWindow{};
+    window_end_s_ += std::max(motion_.trial_s(), 0.5);
+    c.trial = static_cast<int>(checks_.size()) + 1;
+  }
+  const int axis = motion_axis();
+  const char* joint = kHeadJointNames[axis];
+  c.samples = w.n;
+  if (w.n == 0) {
+    c.followed = false;
+    c.note = "no state:o message in trial " + std::to_string(c.trial);
+  }
+  auto rms = [](double sq, int n) { return n > 0 ? std::sqrt(sq / n) : 0.0; };
+  c.encoder_rms_deg_s = rms(w.enc_sq, w.n);
+  const bool moving = c.encoder_rms_deg_s >= options_.velocity_floor_deg_s;
+  const double allowed =
+      options_.velocity_tolerance * c.encoder_rms_deg_s + options_.velocity_floor_deg_s;
+  char buf[400];
+  std::string ext_note, gyro_note;
+  auto verdict = [&](const char* what, int n, double sq, double err_sq, bool previous,
+                     double* out_rms, double* out_err, std::string* note) {
+    *out_rms = rms(sq, n);
+    *out_err = rms(err_sq, n);
+    if (!moving) return previous;  // a still head tells nothing
+    const bool constant = *out_rms < 0.05 * c.encoder_rms_deg_s;
+    const bool ok = !constant && *out_err <= allowed;
+    if (!ok) {
+      std::snprintf(
+          buf, sizeof buf,
+          "%s %s in trial %d: its %s velocity RMS %.2f deg/s, the encoders' %.2f "
+          "deg/s (difference RMS %.2f, allowed %.2f)",
+          what, constant ? "is constant while the encoders move" : "disagrees with the encoders",
+          c.trial, joint, *out_rms, c.encoder_rms_deg_s, *out_err, allowed);
+      *note = buf;
+      c.note += (c.note.empty() ? "" : "; ") + *note;
+    }
+    return ok;
+  };
+  c.have_state_ext = w.ext_n > w.n / 2;
+  c.have_gyro = w.gyro_n > w.n / 2;
+  bool ext_ok = false, gyro_ok = false;
+  {
+    std::lock_guard<std::mutex> lock(sample_mutex_);
+    ext_ok = ext_trusted_;
+    gyro_ok = gyro_trusted_;
+  }
+  if (c.have_state_ext) {
+    ext_ok = verdict("stateExt:o", w.ext_n, w.ext_sq, w.ext_err_sq, ext_ok, &c.state_ext_rms_deg_s,
+                     &c.state_ext_error_rms_deg_s, &ext_note);
+  } else {
+    ext_ok = false;
+  }
+  if (c.have_gyro) {
+    gyro_ok = verdict("the IMU gyro", w.gyro_n, w.gyro_sq, w.gyro_err_sq, gyro_ok,
+                      &c.gyro_rms_deg_s, &c.gyro_error_rms_deg_s, &gyro_note);
+  } else {
+    gyro_ok = false;
+  }
+  c.state_ext_ok = ext_ok;
+  c.gyro_ok = gyro_ok;
+  // Did the head follow the motion?
+  std::string problem;
+  if (w.n > 0) {
+    c.measured_amplitude_deg = 0.5 * (w.p_max - w.p_min);
+    c.motion_amplitude_deg = 0.5 * (w.w_max - w.w_min);
+    c.tracking_rms_deg = rms(w.track_sq, w.n);
+    if (c.motion_amplitude_deg >= 0.5) {
+      const double ratio = c.measured_amplitude_deg / c.motion_amplitude_deg;
+      const double track_allowed =
+          options_.follow_tracking_tolerance * c.motion_amplitude_deg + 0.5;
+      if (std::abs(ratio - 1.0) > options_.follow_amplitude_tolerance ||
+          c.tracking_rms_deg > track_allowed) {
+        c.followed = false;
+        std::snprintf(buf, sizeof buf,
+                      "the head did not follow the motion in trial %d: %s swung %.2f deg "
+                      "(amplitude, from the encoders) where the motion asks %.2f deg "
+                      "(tolerance %.0f %%), tracking error RMS %.2f deg (allowed %.2f). Is the "
+                      "E-stop pressed, the board idle or faulted, or --robot another robot's?",
+                      c.trial, joint, c.measured_amplitude_deg, c.motion_amplitude_deg,
+                      100 * options_.follow_amplitude_tolerance, c.tracking_rms_deg, track_allowed);
+        problem = buf;
+      }
+    }
+  } else {
+    problem = c.note;
+  }
+  const VelocitySource source = options_.velocity_source;
+  bool ext_changed, gyro_changed;
+  {
+    std::lock_guard<std::mutex> lock(sample_mutex_);
+    ext_changed = ext_ok != ext_trusted_ || checks_.empty();
+    gyro_changed = gyro_ok != gyro_trusted_ || checks_.empty();
+    ext_trusted_ = ext_ok;
+    gyro_trusted_ = gyro_ok;
+    checks_.push_back(c);
+  }
+  // Said when a verdict changes (and after the first trial), not every trial.
+  if ((ext_changed && c.have_state_ext) || (gyro_changed && c.have_gyro)) {
+    std::fprintf(stderr,
+                 "yarp backend: trial %d: velocities of %s: encoders RMS %.2f deg/s; stateExt:o "
+                 "%s; IMU gyro %s; using %s\n",
+                 c.trial, joint, c.encoder_rms_deg_s,
+                 !c.have_state_ext ? "absent" : (ext_ok ? "agrees" : "disagrees, not used"),
+                 !c.have_gyro ? "absent" : (gyro_ok ? "agrees" : "disagrees, not used"),
+                 source == VelocitySource::kStateExt ? "stateExt:o (--velocity-source stateext)"
+                 : source == VelocitySource::kGyro   ? "the gyro (--velocity-source gyro)"
+                 : source == VelocitySource::kEncoders
+                     ? "the encoders (--velocity-source encoders)"
+                     : (ext_ok ? "stateExt:o for the joints" : "the encoders for the joints"));
+    if (!c.note.empty()) std::fprintf(stderr, "yarp backend: %s\n", c.note.c_str());
+  }
+  if (!problem.empty()) return problem;
+  if (moving && source == VelocitySource::kStateExt && !ext_ok) {
+    return "--velocity-source stateext, but " +
+           (ext_note.empty() ? "stateExt:o is absent" : ext_note) +
+           ". Fix: --velocity-source auto (or encoders)";
+  }
+  if (moving && source == VelocitySource::kGyro && !gyro_ok) {
+    return "--velocity-source gyro, but " + (gyro_note.empty() ? "the IMU is absent" : gyro_note) +
+           ". Fix: --velocity-source auto (or encoders)";
+  }
+  return "";
+}
+
 void YarpBackendImpl::stop() {
   abort_move_ = true;  // a start() moving to its pose (holding the link) stops the move and ends
   std::lock_guard<std::mutex> lock(link_mutex_);
   armed_ = false;
+  {
+    std::lock_guard<std::mutex> samples(sample_mutex_);
+    checking_ = false;
+  }
   if (!running_) return;
   running_ = false;
   send_zero_best_effort();
@@ -831,6 +1071,20 @@ bool YarpBackend::capture(Camera camera, CameraFrame* frame) {
 int YarpBackend::watchdog_trips() const { return impl_->watchdog_trips; }
 int YarpBackend::reconnects() const { return impl_->reconnects; }
 std::string YarpBackend::last_watchdog_message() const { return impl_->last_watchdog_message(); }
+SensedVelocities YarpBackend::sensed() const { return impl_->sensed(); }
+std::vector<VelocityCheck> YarpBackend::velocity_checks() const { return impl_->velocity_checks(); }
+
+SensedVelocities YarpBackendImpl::sensed() const {
+  std::lock_guard<std::mutex> lock(sample_mutex_);
+  SensedVelocities out;
+  out.encoders_deg_s = state_.velocity_deg_s;
+  const auto fresh = std::chrono::milliseconds(50);
+  out.have_state_ext = Clock::now() - ext_received_ < fresh;
+  out.state_ext_deg_s = ext_velocity_deg_s_;
+  out.have_gyro = have_gyro_ && Clock::now() - gyro_received_ < fresh;
+  out.gyro_deg_s = gyro_deg_s_;
+  return out;
+}
 
 std::unique_ptr<HeadBackend> make_yarp_backend(const YarpBackendOptions& options) {
   return std::make_unique<YarpBackend>(options);

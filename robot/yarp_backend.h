@@ -30,11 +30,50 @@
 #include <array>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "engine/head_backend.h"
 #include "robot/icub_head.h"
 
 namespace vorbench::robot {
+
+// Where the loop's joint and head velocities come from (YarpBackendOptions::velocity_source).
+// Each trial the backend compares stateExt:o's velocities and the IMU's gyro with the encoders'
+// derivative (state:o positions over their envelope time stamps): a source that disagrees, or
+// stays constant while the encoders move, is reported and, in kAuto, not used.
+//   kAuto:     joint velocities from stateExt:o while it agrees, else the encoders; the gyro
+//              field from the IMU while it agrees, else the encoders' neck velocities. Until a
+//              source has been checked once (the first trial) the encoders stand in.
+//   kEncoders: everything from the encoders (the others are still checked and reported).
+//   kStateExt: joints and gyro field from stateExt:o; a failed check stops the run.
+//   kGyro:     neck velocities and gyro field from the IMU, eyes from the encoders; a failed
+//              check stops the run.
+enum class VelocitySource { kAuto, kEncoders, kStateExt, kGyro };
+// "auto", "encoders", "stateext", "gyro"; throws std::invalid_argument naming the choices.
+VelocitySource parse_velocity_source(const std::string& text);
+const char* velocity_source_name(VelocitySource source);
+
+// One trial's cross-check of the sensed velocities (about the motion's neck joint).
+struct VelocityCheck {
+  int trial = 0;                   // 1-based
+  int samples = 0;                 // state:o messages compared
+  double encoder_rms_deg_s = 0.0;  // RMS of the encoders' derivative
+  bool have_state_ext = false;
+  double state_ext_rms_deg_s = 0.0;        // RMS of stateExt:o's velocity
+  double state_ext_error_rms_deg_s = 0.0;  // RMS of stateExt:o - encoders
+  bool state_ext_ok = false;
+  bool have_gyro = false;
+  double gyro_rms_deg_s = 0.0;
+  double gyro_error_rms_deg_s = 0.0;  // RMS of gyro - encoders
+  bool gyro_ok = false;
+  // Did the head follow the motion: the neck's amplitude from the encoders and the motion's,
+  // and the RMS of (measured - commanded) position.
+  double measured_amplitude_deg = 0.0;
+  double motion_amplitude_deg = 0.0;
+  double tracking_rms_deg = 0.0;
+  bool followed = true;
+  std::string note;  // why a source or the head failed, empty when all is well
+};
 
 struct YarpBackendOptions {
   std::string server;                      // "HOST:PORT"; empty: yarp.conf, else 127.0.0.1:10000
@@ -73,6 +112,31 @@ struct YarpBackendOptions {
   // (robot/icub_head.h), which `vorbench serve` publishes too.
   std::array<int, 3> gyro_axis = kGyroAxisForJoint;
   std::array<double, 3> gyro_sign = kGyroSignForJoint;
+
+  // The sensed velocities (VelocitySource) and how they are checked each trial. A source
+  // agrees when RMS(source - encoders) <= velocity_tolerance x RMS(encoders) + the floor (the
+  // encoders' own differentiation noise: 0.01 deg steps over 10 ms are 1 deg/s); it is constant
+  // when its RMS is under 5 % of the encoders'. No verdict while the encoders' RMS is under the
+  // floor (the head still).
+  VelocitySource velocity_source = VelocitySource::kAuto;
+  double velocity_tolerance = 0.3;
+  double velocity_floor_deg_s = 2.0;
+  // The head must follow the motion: each trial the neck's measured amplitude must be within
+  // follow_amplitude_tolerance (relative) of the motion's, and its tracking RMS at most
+  // follow_tracking_tolerance x the amplitude + 0.5 deg; otherwise step() stops the joints and
+  // throws, naming what was measured. Checked only when the motion's amplitude is >= 0.5 deg.
+  double follow_amplitude_tolerance = 0.3;
+  double follow_tracking_tolerance = 0.3;
+};
+
+// The newest velocities each source gave (deg/s; joints in control-board order, gyro mapped to
+// pitch, roll, yaw rates).
+struct SensedVelocities {
+  std::array<double, kHeadAxes> encoders_deg_s{};
+  bool have_state_ext = false;
+  std::array<double, kHeadAxes> state_ext_deg_s{};
+  bool have_gyro = false;
+  std::array<double, 3> gyro_deg_s{};
 };
 
 class YarpBackendImpl;
@@ -96,6 +160,9 @@ class YarpBackend final : public vorbench::HeadBackend {
   int reconnects() const;
   // The watchdog's last message (empty when it never fired).
   std::string last_watchdog_message() const;
+  // What each source measures now, and the checks of the trials so far.
+  SensedVelocities sensed() const;
+  std::vector<VelocityCheck> velocity_checks() const;
 
  private:
   std::unique_ptr<YarpBackendImpl> impl_;

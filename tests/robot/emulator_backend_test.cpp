@@ -82,16 +82,16 @@ TEST(HeadEmulator, AnswersTheControlBoardRpc) {
   const List axes = rpc.rpc({Value::vocab("get"), Value::vocab("axes")});
   ASSERT_GE(axes.size(), 3u);
   EXPECT_EQ(axes[2].integer, 6);
-  // Velocity over RPC is refused; an unknown command is not acknowledged.
+  // Velocity over RPC is refused; an unknown command fails, as controlBoard_nws_yarp answers.
   EXPECT_TRUE(rpc.rpc({Value::vocab("set"), Value::vocab("vmos")})[0].is_vocab("fail"));
-  EXPECT_TRUE(rpc.rpc({Value::vocab("xyz")})[0].is_vocab("nak"));
+  EXPECT_TRUE(rpc.rpc({Value::vocab("xyz")})[0].is_vocab("fail"));
   EXPECT_TRUE(rpc.rpc({Value::vocab("set"), Value::vocab("icmd"), Value::vocab("cmod"),
                        Value::int32(4), Value::vocab("vel")})[0]
                   .is_vocab("ok"));
   const List modes = rpc.rpc({Value::vocab("get"), Value::vocab("icmd"), Value::vocab("cmds")});
-  ASSERT_GE(modes.size(), 4u);
-  EXPECT_TRUE(modes[3].list[4].is_vocab("vel"));
-  EXPECT_TRUE(modes[3].list[3].is_vocab("pos"));
+  ASSERT_GE(modes.size(), 3u);  // [is] [cmds] (modes) [tsta] seq time [ok]
+  EXPECT_TRUE(modes[2].list[4].is_vocab("vel"));
+  EXPECT_TRUE(modes[2].list[3].is_vocab("pos"));
   // A position move of the neck in position mode, read back through [get] [encs].
   EXPECT_TRUE(
       rpc.rpc({Value::vocab("set"), Value::vocab("vel"), Value::int32(2), Value::float64(200.0)})[0]
