@@ -172,6 +172,7 @@ void PortServer::serve(Socket socket, const std::atomic<bool>& stopping) {
   }
   Connection connection = Connection::accept(std::move(socket), head, port(), options_.limits);
   connection.set_receive_timeouts(options_.connection_limits.receive_timeouts());
+  const auto input = note_input(connection.peer_name(), connection.acks() ? "tcp" : "fast_tcp");
   while (auto message = receive_unless_stopping(connection, stopping)) {
     switch (message->key) {
       case 'd':
@@ -191,7 +192,7 @@ void PortServer::serve(Socket socket, const std::atomic<bool>& stopping) {
       case 'r':
         // The reader asked to turn this connection around: stream our output to it.
         connection.send_ack();
-        stream_to(connection, stopping);
+        stream_to(connection, stopping, {connection.peer_name(), connection.acks() ? "tcp" : "fast_tcp"});
         return;
       case 'q':
         return;
@@ -239,11 +240,17 @@ void PortServer::serve_text(Socket& socket, bool acks, const std::atomic<bool>& 
   const ConnectionLimits& limits = options_.connection_limits;
   const auto name = read_line(socket, stopping, cap, limits);
   if (!name) return;
+  const auto input = note_input(*name, acks ? "text_ack" : "text");
   socket.write_all("Welcome " + *name + "\r\n");
   while (auto line = read_line(socket, stopping, cap, limits)) {
     if (line->empty()) continue;
     const char key = (*line)[0];
     if (key == 'q') return;
+    if (key == '*') {
+      socket.write_all(describe());
+      if (acks) socket.write_all("<ACK>\r\n");
+      continue;
+    }
     if (key == '/') {
       add_output(*line);
       continue;
@@ -265,22 +272,36 @@ void PortServer::serve_text(Socket& socket, bool acks, const std::atomic<bool>& 
   }
 }
 
-void PortServer::stream_to(Connection& connection, const std::atomic<bool>& stopping) {
+void PortServer::stream_to(Connection& connection, const std::atomic<bool>& stopping,
+                           const Peer& peer) {
   ++readers_;
   std::uint64_t sent_id;
+  auto output = std::make_shared<Output>();
+  output->peer = peer;
   {
     std::lock_guard<std::mutex> lock(out_mutex_);
     sent_id = latest_id_;
+    outputs_.push_back(output);
   }
+  struct Unlist {
+    PortServer& port;
+    std::shared_ptr<Output> output;
+    ~Unlist() {
+      std::lock_guard<std::mutex> lock(port.out_mutex_);
+      port.outputs_.remove(output);
+    }
+  } unlist{*this, output};
   try {
     for (;;) {
       std::string body;
       Envelope envelope;
       {
         std::unique_lock<std::mutex> lock(out_mutex_);
-        out_cv_.wait_for(lock, std::chrono::milliseconds(50),
-                         [&] { return stopping_ || stopping || latest_id_ != sent_id; });
-        if (stopping_ || stopping) break;
+        out_cv_.wait_for(lock, std::chrono::milliseconds(50), [&] {
+          return stopping_ || stopping || output->removed || latest_id_ != sent_id;
+        });
+        // Removed (`yarp disconnect`): the connection closes and the stream stops.
+        if (stopping_ || stopping || output->removed) break;
         if (latest_id_ == sent_id) continue;
         body = latest_body_;
         envelope = latest_envelope_;
@@ -297,18 +318,30 @@ void PortServer::stream_to(Connection& connection, const std::atomic<bool>& stop
 }
 
 List PortServer::add_output(std::string target) {
+  std::string carrier = "tcp";
   if (const auto at = target.find("://"); at != std::string::npos) {
+    carrier = target.substr(0, at);
     target = target.substr(at + 3);  // "tcp://r" names port "r" over tcp
   }
   if (!target.empty() && target[0] != '/') target = "/" + target;
+  // Only what is implemented: a udp, mcast, text or shmem request is refused, not served
+  // as tcp behind the requester's back.
+  if (carrier != "tcp" && carrier != "fast_tcp") {
+    return {Value::int32(-1),
+            Value::string("Carrier " + carrier + " is not supported by " + options_.name +
+                          " (vorbench serves tcp and fast_tcp); connect " + target +
+                          " with tcp")};
+  }
   std::optional<Contact> contact;
   if (options_.resolve) contact = options_.resolve(target);
   if (!contact) return {Value::int32(-1), Value::string("Cannot find port " + target)};
   const Contact dst = *contact;
-  pool_.spawn([this, dst](const std::atomic<bool>& stopping) {
-    Connection c = Connection::open(dst.address(), options_.name, true, options_.io_timeout_s,
+  const bool acks = carrier == "tcp";
+  pool_.spawn([this, dst, acks, carrier, target](const std::atomic<bool>& stopping) {
+    Connection c = Connection::open(dst.address(), options_.name, acks, options_.io_timeout_s,
                                     options_.limits);
-    stream_to(c, stopping);
+    // Listed under the name it was asked for (the peer's header names its own side).
+    stream_to(c, stopping, {target, carrier});
   });
   return {Value::int32(0),
           Value::string("Added connection from " + options_.name + " to " + target)};
@@ -324,7 +357,95 @@ List PortServer::admin(const List& request) {
   };
   const std::string cmd = word(0);
   if (cmd == "add" && request.size() >= 2) return add_output(word(1));
+  if (cmd == "del" && request.size() >= 2) {
+    // `yarp disconnect SRC DST`: the outputs to DST end.
+    std::string target = word(1);
+    if (const auto at = target.find("://"); at != std::string::npos) target = target.substr(at + 3);
+    int removed = 0;
+    {
+      std::lock_guard<std::mutex> lock(out_mutex_);
+      for (auto& o : outputs_) {
+        if (o->peer.name == target && !o->removed) {
+          o->removed = true;
+          ++removed;
+        }
+      }
+    }
+    out_cv_.notify_all();
+    if (removed == 0) {
+      return {Value::int32(-1),
+              Value::string("Could not find an outgoing connection to " + target)};
+    }
+    return {Value::int32(0),
+            Value::string("Removed connection from " + options_.name + " to " + target)};
+  }
+  if (cmd == "list" && word(1) == "out") {
+    // [list] [out]: the peers; [list] [out] /dst: (from) (to) (carrier) of that output.
+    List out;
+    for (const Peer& p : outputs()) {
+      if (request.size() >= 3) {
+        if (p.name != word(2)) continue;
+        return {Value::of_list({Value::string("from"), Value::string(options_.name)}),
+                Value::of_list({Value::string("to"), Value::string(p.name)}),
+                Value::of_list({Value::string("carrier"), Value::string(p.carrier)})};
+      }
+      out.push_back(Value::string(p.name));
+    }
+    return out;
+  }
+  if (cmd == "list" && word(1) == "in") {
+    List in;
+    for (const Peer& p : inputs()) in.push_back(Value::string(p.name));
+    return in;
+  }
   return {Value::int32(-1), Value::string("admin command not understood: " + to_text(request))};
+}
+
+std::vector<PortServer::Peer> PortServer::outputs() const {
+  std::lock_guard<std::mutex> lock(out_mutex_);
+  std::vector<Peer> out;
+  for (const auto& o : outputs_) {
+    if (!o->removed) out.push_back(o->peer);
+  }
+  return out;
+}
+
+std::vector<PortServer::Peer> PortServer::inputs() const {
+  std::lock_guard<std::mutex> lock(in_mutex_);
+  return {inputs_.begin(), inputs_.end()};
+}
+
+std::shared_ptr<void> PortServer::note_input(std::string peer, std::string carrier) {
+  std::list<Peer>::iterator it;
+  {
+    std::lock_guard<std::mutex> lock(in_mutex_);
+    it = inputs_.insert(inputs_.end(), Peer{std::move(peer), std::move(carrier)});
+  }
+  return std::shared_ptr<void>(nullptr, [this, it](void*) {
+    std::lock_guard<std::mutex> lock(in_mutex_);
+    inputs_.erase(it);
+  });
+}
+
+std::string PortServer::describe() const {
+  // As a YARP port answers `*` (the text `yarp ping` prints).
+  const Contact c = contact();
+  std::string text =
+      "This is \"" + options_.name + "\" at \"tcp://" + c.host + ":" + std::to_string(c.port) +
+      "/\"\r\n";
+  const std::vector<Peer> outs = outputs();
+  if (outs.empty()) text += "There are no outgoing connections\r\n";
+  for (const Peer& p : outs) {
+    text += "There is an output connection from \"" + options_.name + "\" to \"" + p.name +
+            "\" using " + p.carrier + "\r\n";
+  }
+  const std::vector<Peer> ins = inputs();
+  if (ins.empty()) text += "There are no incoming connections\r\n";
+  for (const Peer& p : ins) {
+    text += "There is an input connection from \"" + p.name + "\" to \"" + options_.name +
+            "\" using " + p.carrier + "\r\n";
+  }
+  return text;
 }
 
 }  // namespace vorbench::robot

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "robot/bottle.h"
 #include "robot/carrier.h"
@@ -126,27 +127,45 @@ class PortServer {
   // YARP port's readers do.
   void publish(std::string body, const Envelope& envelope);
   int reader_count() const { return readers_; }
+  // The port's connections as YARP's port admin lists them: (peer port, carrier).
+  struct Peer {
+    std::string name;
+    std::string carrier;
+  };
+  std::vector<Peer> outputs() const;
+  std::vector<Peer> inputs() const;
   int connections() const { return pool_.connections(); }
   long refused_connections() const { return pool_.refused(); }
 
  private:
   void serve(Socket socket, const std::atomic<bool>& stopping);
   void serve_text(Socket& socket, bool acks, const std::atomic<bool>& stopping);
-  void stream_to(Connection& connection, const std::atomic<bool>& stopping);
+  struct Output {
+    Peer peer;
+    bool removed = false;
+  };
+  void stream_to(Connection& connection, const std::atomic<bool>& stopping, const Peer& peer);
   List admin(const List& request);
+  // `*` on the text carrier (what `yarp ping` asks): the port, its outputs and inputs.
+  std::string describe() const;
+  // Tracks an input connection for as long as the returned handle lives.
+  std::shared_ptr<void> note_input(std::string peer, std::string carrier);
   // Connects to the named port (resolved through options_.resolve) and streams to it.
   List add_output(std::string target);
 
   PortServerOptions options_;
   DataHandler on_data_;
   ConnectionPool pool_;
-  std::mutex out_mutex_;
+  mutable std::mutex out_mutex_;
   std::condition_variable out_cv_;
   std::string latest_body_;
   Envelope latest_envelope_;
   std::uint64_t latest_id_ = 0;
   std::atomic<bool> stopping_{false};
   std::atomic<int> readers_{0};
+  std::list<std::shared_ptr<Output>> outputs_;  // guarded by out_mutex_
+  mutable std::mutex in_mutex_;
+  std::list<Peer> inputs_;
 };
 
 }  // namespace vorbench::robot

@@ -20,6 +20,7 @@
 #include "robot/imu_message.h"
 #include "robot/name_client.h"
 #include "robot/port_reader.h"
+#include "robot/state_message.h"
 
 namespace vorbench::robot {
 
@@ -442,12 +443,9 @@ bool YarpBackendImpl::wait_for_state(Clock::time_point after, double timeout_s) 
 
 void YarpBackendImpl::on_state(const Message& m, Clock::time_point received) {
   const List b = decode_bottle(m.body);
-  if (b.size() < static_cast<std::size_t>(kHeadAxes)) return;
-  std::array<double, kHeadAxes> q{};
-  for (int j = 0; j < kHeadAxes; ++j) {
-    if (!b[j].is_number()) return;
-    q[j] = b[j].as_double("encoder");
-  }
+  const auto positions = parse_state(b);
+  if (!positions) return;
+  const std::array<double, kHeadAxes>& q = *positions;
   const double robot_time = m.envelope ? m.envelope->time_s : seconds(received.time_since_epoch());
   if (record_state_) {
     const double rx = dumper_wall_time_s();
@@ -501,18 +499,12 @@ void YarpBackendImpl::on_state(const Message& m, Clock::time_point received) {
 }
 
 void YarpBackendImpl::on_state_ext(const Message& m, Clock::time_point received) {
-  const List b = decode_bottle(m.body);
-  // (joint positions) [ok] (joint velocities) [ok] ...: use the velocities when valid.
-  if (b.size() < 4 || !b[2].is_list() || b[2].list.size() < kHeadAxes || !b[3].is_vocab("ok")) {
-    return;
-  }
-  std::array<double, kHeadAxes> v{};
-  for (int j = 0; j < kHeadAxes; ++j) {
-    if (!b[2].list[j].is_number()) return;
-    v[j] = b[2].list[j].as_double("joint velocity");
-  }
+  // (joint positions) [ok] (joint velocities) [ok] ...: the velocities when marked valid (which
+  // the cross-check does not take on trust: check_trial_window).
+  const auto ext = parse_state_ext(decode_bottle(m.body));
+  if (!ext || !ext->velocity_valid) return;
   std::lock_guard<std::mutex> lock(sample_mutex_);
-  ext_velocity_deg_s_ = v;
+  ext_velocity_deg_s_ = ext->velocity_deg_s;
   ext_received_ = received;
 }
 
