@@ -2,7 +2,9 @@
 // `vorbench run --backend yarp [--yarp-server HOST:PORT] [--robot /icub]` drives a YARP head.
 // Options read: yarp_server, robot, cameras ("true": read <robot>/cam/left|right), record_dir
 // (record the session in yarpdatadumper's layout there; `vorbench run` sets <out>/yarp_session),
-// velocity_source (auto | encoders | stateext | gyro, robot/yarp_backend.h VelocitySource).
+// velocity_source (auto | encoders | stateext | gyro, robot/yarp_backend.h VelocitySource),
+// robot_profile (a robots/*.yaml file: prefix, limits, IMU axes, cameras, safety).
+#include "apps/robot_profile_options.h"
 #include "experiment/backend_registry.h"
 #include "robot/yarp_backend.h"
 
@@ -12,6 +14,10 @@ namespace {
 const vorbench::experiment::BackendRegistration kYarpBackend{
     "yarp", [](const vorbench::experiment::BackendOptions& o) {
       vorbench::robot::YarpBackendOptions y;
+      // The profile first: an explicit --robot prefix overrides the profile's.
+      if (auto it = o.find("robot_profile"); it != o.end()) {
+        apply_robot_profile(vorbench::experiment::load_robot_profile(it->second), &y);
+      }
       if (auto it = o.find("yarp_server"); it != o.end()) y.server = it->second;
       if (auto it = o.find("robot"); it != o.end() && !it->second.empty()) {
         y.robot_prefix = it->second;

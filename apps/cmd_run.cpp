@@ -27,7 +27,8 @@ namespace fs = std::filesystem;
 
 struct CliRunOptions {
   std::vector<std::string> scenarios;
-  std::string backend, out, yarp_server, robot = "/icub", velocity_source;
+  std::string backend, out, yarp_server, robot, velocity_source, robot_profile;
+  double peak_scale = 1.0;
   int trials = 0;
   std::uint64_t seed = 0;
   bool seed_set = false, realtime = false, no_plots = false, force = false;
@@ -74,7 +75,14 @@ void add_run_options(CLI::App* cmd, CliRunOptions* o) {
   cmd->add_flag("--realtime", o->realtime, "pace to the wall clock with the RT supervisor on");
   cmd->add_option("--set", o->sets, "override a scenario key: KEY=VALUE (repeatable)");
   cmd->add_option("--yarp-server", o->yarp_server, "YARP name server HOST:PORT (yarp backend)");
-  cmd->add_option("--robot", o->robot, "YARP robot prefix (yarp backend)");
+  cmd->add_option("--robot", o->robot,
+                  "YARP robot prefix (yarp backend; default: the robot profile's, /icub)");
+  cmd->add_option("--robot-profile", o->robot_profile,
+                  "yarp backend: the robot profile (default: robots/icub.yaml); the scenario's "
+                  "neck amplitude and velocity are checked against it before anything moves");
+  cmd->add_option("--peak-scale", o->peak_scale,
+                  "scale (0, 1] on the head motion's velocities, e.g. 0.2 for a low-amplitude "
+                  "dry run on a robot");
   cmd->add_option("--velocity-source", o->velocity_source,
                   "yarp backend: where joint and head velocities come from: auto (default: "
                   "stateExt:o and the gyro while they agree with the encoders' derivative), "
@@ -132,7 +140,9 @@ RunOptions to_run_options(const CliRunOptions& c, const std::string& scenario) {
   r.save_state = c.save_state;
   r.load_state = c.load_state;
   if (!c.yarp_server.empty()) r.backend_options["yarp_server"] = c.yarp_server;
-  r.backend_options["robot"] = c.robot;
+  if (!c.robot.empty()) r.backend_options["robot"] = c.robot;
+  r.robot_profile = c.robot_profile;
+  r.peak_scale = c.peak_scale;
   if (!c.velocity_source.empty()) r.backend_options["velocity_source"] = c.velocity_source;
   return r;
 }

@@ -12,6 +12,7 @@
 
 #include "common/atomic_file.h"
 #include "engine/state_io.h"
+#include "experiment/robot_profile.h"
 #include "experiment/run_dir.h"
 #include "experiment/scenario.h"
 #if VORBENCH_WITH_VISION
@@ -19,6 +20,22 @@
 #endif
 
 namespace vorbench::experiment {
+
+namespace {
+
+// --peak-scale: every velocity of the scenario's motion (and so its positions) times k.
+void scale_motion(Scenario* sc, double k) {
+  sc->peak_velocity_deg_s *= k;
+  HeadMotion& m = sc->motion_block;
+  for (auto& s : m.sines) s.peak_velocity_deg_s *= k;
+  for (auto& g : m.segments) g.velocity_deg_s *= k;
+  m.noise.rms_velocity_deg_s *= k;
+  m.noise_peak_deg_s *= k;
+  for (auto& r : m.samples) r.velocity_deg_s *= k;
+  for (auto& p : m.sample_position_deg) p *= k;
+}
+
+}  // namespace
 
 namespace fs = std::filesystem;
 
@@ -177,6 +194,21 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     apply_overrides(sc, registry);
     config.validate();
     check_backend(sc, backend_names());  // before the run directory is touched
+    if (!(o.peak_scale > 0 && o.peak_scale <= 1)) {
+      throw std::invalid_argument("--peak-scale " + format_number(o.peak_scale) +
+                                  ": must be in (0, 1]. Fix: e.g. --peak-scale 0.2 for a dry run");
+    }
+    if (o.peak_scale != 1.0) scale_motion(&sc, o.peak_scale);
+    // On a robot, the motion is checked against the robot's profile before anything moves.
+    BackendOptions profile_options;
+    if (sc.backend == "yarp") {
+      const std::string profile_file =
+          o.robot_profile.empty() ? (fs::path(o.source_dir) / "robots" / "icub.yaml").string()
+                                  : o.robot_profile;
+      const RobotProfile profile = load_robot_profile(profile_file);
+      check_motion_against_profile(profile, sc.motion(), sc.file.empty() ? sc.name : sc.file);
+      profile_options["robot_profile"] = profile_file;
+    }
     motion_columns = sc.motion().kind != MotionKind::kSinusoid;
 #if VORBENCH_WITH_VISION
     if (!o.video_trials.empty()) vision::select_video_trials(sc.trials, o.video_trials);  // throws
@@ -215,6 +247,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     // A robot's side of the run is recorded in yarpdatadumper's layout (replayable with YARP's
     // tools, importable with `vorbench import`).
     BackendOptions backend_options = o.backend_options;
+    backend_options.insert(profile_options.begin(), profile_options.end());
     if (sc.backend == "yarp" && !backend_options.count("record_dir"))
       backend_options["record_dir"] = files->path(run_file::kYarpSession);
     backend = make_backend(sc.backend, backend_options);

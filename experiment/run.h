@@ -66,6 +66,11 @@ struct RunOptions {
   // (load_state:), so that it reproduces the run.
   bool save_state = false;
   std::string load_state;
+  // The yarp backend: the robot profile the scenario's motion is checked against before anything
+  // moves (empty: <source>/robots/icub.yaml), and a scale (0, 1] on the head motion's velocities
+  // (and so its amplitude), for a low-amplitude dry run on a robot.
+  std::string robot_profile;
+  double peak_scale = 1.0;
   // Called after every trial, in the run's thread (a batch calls it from several threads).
   TrialObserver on_trial;
 };

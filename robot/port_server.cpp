@@ -192,7 +192,8 @@ void PortServer::serve(Socket socket, const std::atomic<bool>& stopping) {
       case 'r':
         // The reader asked to turn this connection around: stream our output to it.
         connection.send_ack();
-        stream_to(connection, stopping, {connection.peer_name(), connection.acks() ? "tcp" : "fast_tcp"});
+        stream_to(connection, stopping,
+                  {connection.peer_name(), connection.acks() ? "tcp" : "fast_tcp"});
         return;
       case 'q':
         return;
@@ -329,8 +330,7 @@ List PortServer::add_output(std::string target) {
   if (carrier != "tcp" && carrier != "fast_tcp") {
     return {Value::int32(-1),
             Value::string("Carrier " + carrier + " is not supported by " + options_.name +
-                          " (vorbench serves tcp and fast_tcp); connect " + target +
-                          " with tcp")};
+                          " (vorbench serves tcp and fast_tcp); connect " + target + " with tcp")};
   }
   std::optional<Contact> contact;
   if (options_.resolve) contact = options_.resolve(target);
@@ -430,9 +430,8 @@ std::shared_ptr<void> PortServer::note_input(std::string peer, std::string carri
 std::string PortServer::describe() const {
   // As a YARP port answers `*` (the text `yarp ping` prints).
   const Contact c = contact();
-  std::string text =
-      "This is \"" + options_.name + "\" at \"tcp://" + c.host + ":" + std::to_string(c.port) +
-      "/\"\r\n";
+  std::string text = "This is \"" + options_.name + "\" at \"tcp://" + c.host + ":" +
+                     std::to_string(c.port) + "/\"\r\n";
   const std::vector<Peer> outs = outputs();
   if (outs.empty()) text += "There are no outgoing connections\r\n";
   for (const Peer& p : outs) {

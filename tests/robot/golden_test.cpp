@@ -323,7 +323,8 @@ TEST(Golden, PortAdminExistsPingDisconnectAsYarpDoes) {
   EXPECT_EQ(sink.messages, after);  // the stream stopped
   // Carriers that are not implemented are refused, not served as tcp.
   for (const char* carrier : {"udp", "mcast", "text", "shmem"}) {
-    const List r = admin(state, {Value::vocab("add"), Value::string(std::string(carrier) + "://rdd")});
+    const List r =
+        admin(state, {Value::vocab("add"), Value::string(std::string(carrier) + "://rdd")});
     EXPECT_EQ(r[0].integer, -1) << carrier;
     EXPECT_NE(r[1].bytes.find("not supported"), std::string::npos) << to_text(r);
   }
