@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "apps/command.h"
+#include "apps/robot_profile_options.h"
 #include "robot/yarp_backend.h"
 
 namespace vorbench::app {
@@ -26,6 +27,8 @@ struct CheckArgs {
   double frequency_hz = 1.0;
   double seconds = 3.0;
   double dt_ms = 10.0;
+  std::string robot;  // empty: the profile's prefix
+  std::string robot_profile = std::string(VORBENCH_SOURCE_DIR) + "/robots/icub.yaml";
 };
 
 void check(const CheckArgs& args) {
@@ -38,7 +41,16 @@ void check(const CheckArgs& args) {
   const vorbench::HeadMotion motion = vorbench::HeadMotion::sinusoid(
       args.plane == "horizontal" ? vorbench::Plane::kHorizontal : vorbench::Plane::kVertical,
       args.peak_deg_s, args.frequency_hz);
-  vorbench::robot::YarpBackend backend(args.backend);
+  // The robot's profile first, and the motion checked against it before anything moves.
+  const vorbench::experiment::RobotProfile profile =
+      vorbench::experiment::load_robot_profile(args.robot_profile);
+  vorbench::experiment::check_motion_against_profile(profile, motion, "robot-check");
+  vorbench::robot::YarpBackendOptions options = args.backend;
+  apply_robot_profile(profile, &options);
+  if (!args.robot.empty()) options.robot_prefix = args.robot;
+  std::cout << "robot-check: robot profile " << profile.file << " (" << options.robot_prefix
+            << ")\n";
+  vorbench::robot::YarpBackend backend(options);
   const vorbench::HeadState s0 = backend.start(motion);
   std::cout << "robot-check: at start pose, neck " << s0.neck_deg[0] << " " << s0.neck_deg[1] << " "
             << s0.neck_deg[2] << " deg\n";
@@ -150,7 +162,10 @@ const vorbench::app::CommandRegistration kRobotCheck{
           "robot-check", "Drive a YARP head with ideal counter-rotating eyes and report the link");
       cmd->add_option("--yarp-server", args->backend.server,
                       "Name server HOST:PORT (default: yarp.conf, else 127.0.0.1:10000)");
-      cmd->add_option("--robot", args->backend.robot_prefix, "Robot prefix (/icub, /icubSim)")
+      cmd->add_option("--robot", args->robot,
+                      "Robot prefix (/icub, /icubSim; default: the robot profile's)");
+      cmd->add_option("--robot-profile", args->robot_profile,
+                      "Robot profile: prefix, limits, IMU axes, safety (robots/icub.yaml)")
           ->capture_default_str();
       cmd->add_flag("--cameras", args->backend.cameras, "Also read <robot>/cam/left|right");
       cmd->add_option("--plane", args->plane, "horizontal or vertical")->capture_default_str();

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "engine/kinematic_backend.h"
 #include "robot/head_emulator.h"
@@ -168,6 +169,7 @@ TEST(SensedVelocity, AHeadThatDoesNotFollowStopsTheRunNamingWhatWasMeasured) {
     FAIL() << "a still neck went unnoticed";
   } catch (const std::runtime_error& e) {
     const std::string what = e.what();
+    std::printf("%s\n", what.c_str());  // the message docs/robot.md shows
     EXPECT_NE(what.find("the head did not follow the motion in trial 1"), std::string::npos)
         << what;
     EXPECT_NE(what.find("neck_yaw swung 0.00 deg"), std::string::npos) << what;
