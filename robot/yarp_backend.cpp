@@ -258,6 +258,7 @@ class YarpBackendImpl {
   double window_end_s_ = 0.0;
   bool ext_trusted_ = false, gyro_trusted_ = false;
   std::vector<VelocityCheck> checks_;
+  int window_trips_ = 0;  // watchdog trips + reconnects when the trial window began
   std::optional<CameraFrame> frames_[2];
 
   // The session in yarpdatadumper's layout (empty without record_dir).
@@ -782,6 +783,7 @@ HeadState YarpBackendImpl::step(const EyeVelocityCommand& command, double dt_s) 
       check_anchor_ = anchor_wall_;
       window_ = CheckWindow{};
       window_end_s_ = std::max(motion_.trial_s(), 0.5);
+      window_trips_ = watchdog_trips + reconnects;
       checking_ = true;
     }
     if (auto problem = link_problem()) recover(*problem);
@@ -849,9 +851,18 @@ std::string YarpBackendImpl::check_trial_window(double t_now) {
   const int axis = motion_axis();
   const char* joint = kHeadJointNames[axis];
   c.samples = w.n;
-  if (w.n == 0) {
-    c.followed = false;
-    c.note = "no state:o message in trial " + std::to_string(c.trial);
+  // A trial the link interrupted (a reconnection, a watchdog trip, a stalled stream: too few
+  // state:o messages) is not judged: the watchdog and the reconnection deal with those.
+  const int trips = watchdog_trips + reconnects;
+  const bool interrupted = trips != window_trips_ || w.n < 10;
+  window_trips_ = trips;
+  if (interrupted) {
+    std::lock_guard<std::mutex> lock(sample_mutex_);
+    c.note = "not checked: the link was interrupted in trial " + std::to_string(c.trial);
+    c.state_ext_ok = ext_trusted_;
+    c.gyro_ok = gyro_trusted_;
+    checks_.push_back(c);
+    return "";
   }
   auto rms = [](double sq, int n) { return n > 0 ? std::sqrt(sq / n) : 0.0; };
   c.encoder_rms_deg_s = rms(w.enc_sq, w.n);
@@ -903,7 +914,7 @@ std::string YarpBackendImpl::check_trial_window(double t_now) {
   c.gyro_ok = gyro_ok;
   // Did the head follow the motion?
   std::string problem;
-  if (w.n > 0) {
+  {
     c.measured_amplitude_deg = 0.5 * (w.p_max - w.p_min);
     c.motion_amplitude_deg = 0.5 * (w.w_max - w.w_min);
     c.tracking_rms_deg = rms(w.track_sq, w.n);
@@ -924,8 +935,6 @@ std::string YarpBackendImpl::check_trial_window(double t_now) {
         problem = buf;
       }
     }
-  } else {
-    problem = c.note;
   }
   const VelocitySource source = options_.velocity_source;
   bool ext_changed, gyro_changed;
