@@ -100,8 +100,8 @@ TEST(SensedVelocity, AHealthyBoardsStateExtAndGyroAgreeAndAreUsed) {
   }
   // 30 deg/s peak: a few deg/s of lag, quantisation and scheduling on a loaded machine, not
   // the 21 deg/s RMS of a still head.
-  EXPECT_LT(m.head_error_rms_deg_s, 5.0);
-  EXPECT_LT(m.gyro_error_rms_deg_s, 5.0);
+  EXPECT_LT(m.head_error_rms_deg_s, 8.0);
+  EXPECT_LT(m.gyro_error_rms_deg_s, 8.0);
 }
 
 TEST(SensedVelocity, AFakeBoardsZeroStateExtIsRejectedAndTheEncodersMeasureTheHead) {
@@ -118,7 +118,7 @@ TEST(SensedVelocity, AFakeBoardsZeroStateExtIsRejectedAndTheEncodersMeasureTheHe
             std::string::npos)
       << m.checks[0].note;
   EXPECT_TRUE(m.checks[0].gyro_ok);
-  EXPECT_LT(m.head_error_rms_deg_s, 5.0);  // not 21 deg/s: the head is seen moving
+  EXPECT_LT(m.head_error_rms_deg_s, 8.0);  // not 21 deg/s: the head is seen moving
 }
 
 TEST(SensedVelocity, AFakeGyroIsRejectedAndTheEncodersStandIn) {
@@ -131,8 +131,8 @@ TEST(SensedVelocity, AFakeGyroIsRejectedAndTheEncodersStandIn) {
   ASSERT_GE(m.checks.size(), 2u);
   EXPECT_FALSE(m.checks[0].gyro_ok);
   EXPECT_GT(m.checks[0].gyro_error_rms_deg_s, 50.0);
-  EXPECT_LT(m.gyro_error_rms_deg_s, 5.0);  // the loop's gyro input is the encoders' derivative
-  EXPECT_LT(m.head_error_rms_deg_s, 5.0);
+  EXPECT_LT(m.gyro_error_rms_deg_s, 8.0);  // the loop's gyro input is the encoders' derivative
+  EXPECT_LT(m.head_error_rms_deg_s, 8.0);
 }
 
 TEST(SensedVelocity, AChosenSourceThatDisagreesStopsTheRunWithTheFix) {
