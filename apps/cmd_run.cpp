@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 
 struct CliRunOptions {
   std::vector<std::string> scenarios;
-  std::string backend, out, yarp_server, robot = "/icub";
+  std::string backend, model, out, yarp_server, robot = "/icub";
   int trials = 0;
   std::uint64_t seed = 0;
   bool seed_set = false, realtime = false, no_plots = false, force = false;
@@ -58,6 +58,16 @@ CLI::Validator non_empty_path() {
 
 void add_run_options(CLI::App* cmd, CliRunOptions* o) {
   cmd->add_option("--backend", o->backend, "kinematic | sim | yarp (default: the scenario's)");
+  cmd->add_option("--model", o->model,
+                  "the sim backend's head: an MJCF of `vorbench model build` (default: the "
+                  "build's own model)")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            return text.empty() ? "expects an MJCF file, got an empty path. Fix: give "
+                                  "DIR/NAME.xml of `vorbench model build --out DIR`"
+                                : "";
+          },
+          "", ""));
   cmd->add_option("--trials", o->trials, "number of one-period trials (1 .. 100000)")
       ->check(whole_number("a whole number of trials in [1, 100000]", 1, 100000));
   cmd->add_option_function<std::string>(
@@ -113,6 +123,7 @@ RunOptions to_run_options(const CliRunOptions& c, const std::string& scenario) {
   r.source_dir = VORBENCH_SOURCE_DIR;
   r.scenarios_dir = (fs::path(VORBENCH_SOURCE_DIR) / "scenarios").string();
   r.backend = c.backend;
+  r.model = c.model;
   if (c.trials > 0) r.trials = c.trials;
   if (c.seed_set) r.seed = c.seed;
   r.realtime = c.realtime;

@@ -51,9 +51,9 @@ const vorbench::app::CommandRegistration kSnapshot{
       cmd->add_option("--fovy", args->options.eye_fovy_deg,
                       "Eye camera vertical field of view, deg")
           ->capture_default_str();
-      cmd->add_option("--width", args->options.eye_width_px, "Eye image width, px")
+      cmd->add_option("--width", args->options.eye_width_px, "Eye image width, px (0: the model's)")
           ->capture_default_str();
-      cmd->add_option("--height", args->options.eye_height_px, "Eye image height, px")
+      cmd->add_option("--height", args->options.eye_height_px, "Eye image height, px (0: the model's)")
           ->capture_default_str();
       cmd->callback([args] {
         const auto joints = parse_joints(args->joints);

@@ -174,9 +174,23 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     if (!o.backend.empty()) apply_set(sc, "backend=" + o.backend, registry, "--backend");
     if (!o.load_state.empty())
       apply_set(sc, "load_state=" + o.load_state, registry, "--load-state");
+    if (!o.model.empty()) apply_set(sc, "model=" + o.model, registry, "--model");
     apply_overrides(sc, registry);
     config.validate();
     check_backend(sc, backend_names());  // before the run directory is touched
+    if (!sc.model.empty()) {
+      const std::string at = sc.model_file.empty() ? sc.file : sc.model_file;
+      if (sc.backend != "sim")
+        throw ScenarioError(at, sc.model_line, "model",
+                            "a head model is for the sim backend; this run's backend is '" +
+                                sc.backend + "'. Fix: add --backend sim, or leave the model out");
+      sc.model = fs::absolute(sc.model).lexically_normal().string();
+      if (!fs::is_regular_file(sc.model))
+        throw ScenarioError(at, sc.model_line, "model",
+                            "the head model '" + sc.model +
+                                "' does not exist. Fix: build one with `vorbench model build "
+                                "--urdf URDF --out DIR` and give DIR/NAME.xml");
+    }
     motion_columns = sc.motion().kind != MotionKind::kSinusoid;
 #if VORBENCH_WITH_VISION
     if (!o.video_trials.empty()) vision::select_video_trials(sc.trials, o.video_trials);  // throws
@@ -215,6 +229,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     // A robot's side of the run is recorded in yarpdatadumper's layout (replayable with YARP's
     // tools, importable with `vorbench import`).
     BackendOptions backend_options = o.backend_options;
+    if (!sc.model.empty()) backend_options["sim_model"] = sc.model;
     if (sc.backend == "yarp" && !backend_options.count("record_dir"))
       backend_options["record_dir"] = files->path(run_file::kYarpSession);
     backend = make_backend(sc.backend, backend_options);

@@ -39,6 +39,7 @@ struct RunOptions {
   std::string scenario;            // a name in scenarios/ or a path
   std::string scenarios_dir;       // default: <source>/scenarios
   std::string backend;             // overrides the scenario's backend when set
+  std::string model;               // overrides the scenario's model: (sim head MJCF) when set
   BackendOptions backend_options;  // e.g. yarp_server
   std::optional<int> trials;
   std::optional<std::uint64_t> seed;

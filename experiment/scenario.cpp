@@ -59,7 +59,7 @@ std::string quoted_yaml(const std::string& text) {
 }
 
 // Fixed keys a scenario may leave out.
-constexpr const char* kOptionalFixedKeys[] = {"load_state"};
+constexpr const char* kOptionalFixedKeys[] = {"load_state", "model"};
 
 bool is_fixed_key(const std::string& key) {
   return std::find(std::begin(kFixedKeys), std::end(kFixedKeys), key) != std::end(kFixedKeys) ||
@@ -199,6 +199,12 @@ void set_fixed(Scenario& s, const std::string& key, const std::string& text, boo
     // The file is read (and refused with its own message) when the run starts.
     if (text.empty()) wrong("a state file or a run directory holding state_end.bin");
     s.load_state = text;
+  } else if (key == "model") {
+    // The file is checked (exists, backend sim) when the run starts.
+    if (text.empty()) wrong("an MJCF file written by `vorbench model build`");
+    s.model = text;
+    s.model_file = at.file;
+    s.model_line = at.line;
   } else if (numeric && quoted) {
     wrong("a number without quotes");
   } else if (key == "peak_velocity_deg_s") {
@@ -814,6 +820,7 @@ std::string scenario_config_yaml(const Scenario& s, const vorbench::ParamRegistr
        << "\nfrequency_hz: " << exact_number(s.frequency_hz);
   os << "\ntrials: " << s.trials << "\nseed: " << s.seed << "\nbackend: " << s.backend << "\n";
   if (!s.load_state.empty()) os << "load_state: " << quoted_yaml(s.load_state) << "\n";
+  if (!s.model.empty()) os << "model: " << quoted_yaml(s.model) << "\n";
   KeyTree root;
   for (const auto& f : registry.fields()) {
     KeyTree* node = &root;

@@ -10,6 +10,7 @@
 //   seed: 1                  # unsigned 64-bit
 //   backend: kinematic       # a backend name; the run checks it against the registered ones
 //   load_state: RUN/state_end.bin  # optional: continue from a saved state (engine/state_io.h)
+//   model: HEAD/iCub.xml     # optional, backend sim: the head model (`vorbench model build`)
 //   plasticity:              # optional nested maps: the flattened dotted keys
 //     pfpc: true             #   (plasticity.pfpc) must be in the ParamRegistry
 //
@@ -80,6 +81,10 @@ struct Scenario {
   int backend_line = 0;                     // and its line (0: none)
   std::string file;                         // the file it was loaded from
   std::string load_state;                   // a state file or run directory to continue from
+  // The sim backend's head (an MJCF of `vorbench model build`); empty: the build's own model.
+  std::string model;
+  std::string model_file;  // where model was set (the file or the option)
+  int model_line = 0;
   std::vector<ScenarioOverride> overrides;  // in file order; a later --set of a key replaces it
   // The motion: block, when there is one (it replaces peak_velocity_deg_s and frequency_hz).
   bool has_motion_block = false;

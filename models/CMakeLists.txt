@@ -2,6 +2,8 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(CONSOLE_BRIDGE REQUIRED IMPORTED_TARGET console_bridge)
+# The Gazebo <sensor> blocks of a URDF (urdfdom skips them); urdfdom itself parses with TinyXML.
+pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
 find_package(assimp REQUIRED)
 
 add_library(vorbench_models STATIC
@@ -9,7 +11,7 @@ add_library(vorbench_models STATIC
 target_include_directories(vorbench_models PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(vorbench_models
   PUBLIC vorbench_common
-  PRIVATE PkgConfig::URDFDOM PkgConfig::CONSOLE_BRIDGE assimp::assimp Eigen3::Eigen)
+  PRIVATE PkgConfig::URDFDOM PkgConfig::CONSOLE_BRIDGE PkgConfig::TINYXML assimp::assimp Eigen3::Eigen)
 
 add_executable(vorbench_model_tool model_tool_main.cpp)
 target_link_libraries(vorbench_model_tool PRIVATE vorbench_models)

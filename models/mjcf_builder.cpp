@@ -3,6 +3,7 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <console_bridge/console.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Geometry>
@@ -10,12 +11,15 @@
 #include <assimp/Importer.hpp>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <numbers>
 #include <set>
+#include <sstream>
 
 #include "common/atomic_file.h"
 #include "models/mesh_generator.h"
@@ -91,18 +95,138 @@ struct MeshAsset {
   Eigen::Vector3d scale{1, 1, 1};
 };
 
-std::string resolve_mesh(const std::string& filename, const std::string& package_root) {
+// `package://NAME/REST`: package_root/REST when a package root is given. Without one, the first
+// of: an ancestor folder A of the URDF's with A/REST (a package's robots/X/model.urdf sits below
+// its root), then D/NAME/REST for each D of the model paths robotology's tools read
+// (ROS_PACKAGE_PATH, GAZEBO_MODEL_PATH, GZ_SIM_RESOURCE_PATH, AMENT_PREFIX_PATH/share). Relative
+// paths resolve against the package root, or the URDF's folder.
+std::string resolve_mesh(const std::string& filename, const std::string& package_root,
+                         const std::string& urdf_path) {
   static const std::string kPackage = "package://";
   std::string rest = filename;
-  if (rest.rfind(kPackage, 0) == 0) {
+  if (rest.rfind("file://", 0) == 0) return rest.substr(7);
+  const bool package = rest.rfind(kPackage, 0) == 0;
+  std::string package_name;
+  if (package) {
     rest = rest.substr(kPackage.size());
     const auto slash = rest.find('/');
+    package_name = rest.substr(0, slash);
     rest = slash == std::string::npos ? "" : rest.substr(slash + 1);
-  } else if (rest.rfind("file://", 0) == 0) {
-    return rest.substr(7);
   }
   if (!rest.empty() && rest[0] == '/') return rest;
-  return (fs::path(package_root) / rest).lexically_normal().string();
+  if (!package_root.empty()) return (fs::path(package_root) / rest).lexically_normal().string();
+  const fs::path urdf_dir = fs::absolute(fs::path(urdf_path)).parent_path();
+  if (!package) return (urdf_dir / rest).lexically_normal().string();
+  for (fs::path a = urdf_dir; !a.empty(); a = a.parent_path()) {
+    if (fs::is_regular_file(a / rest)) return (a / rest).lexically_normal().string();
+    if (a == a.root_path()) break;
+  }
+  const std::pair<const char*, const char*> paths[] = {{"ROS_PACKAGE_PATH", ""},
+                                                       {"GAZEBO_MODEL_PATH", ""},
+                                                       {"GZ_SIM_RESOURCE_PATH", ""},
+                                                       {"AMENT_PREFIX_PATH", "share"}};
+  for (const auto& [variable, sub] : paths) {
+    const char* value = std::getenv(variable);
+    if (!value) continue;
+    std::stringstream list(value);
+    for (std::string dir; std::getline(list, dir, ':');) {
+      if (dir.empty()) continue;
+      const fs::path candidate = fs::path(dir) / sub / package_name / rest;
+      if (fs::is_regular_file(candidate)) return candidate.lexically_normal().string();
+    }
+  }
+  return (urdf_dir / rest).lexically_normal().string();  // reported as missing by the caller
+}
+
+// Rotation of URDF / SDF roll-pitch-yaw (fixed axes x, y, z).
+Eigen::Matrix3d rpy_matrix(double roll, double pitch, double yaw) {
+  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+// A Gazebo <sensor> inside a <gazebo reference="LINK"> block of the URDF (urdfdom skips them).
+struct GazeboSensor {
+  std::string name, type, link;
+  int line = 0;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // in the link's frame
+  double horizontal_fov_rad = 0;                           // cameras
+  int width_px = 0, height_px = 0;
+};
+
+std::vector<GazeboSensor> read_gazebo_sensors(const std::string& path) {
+  TiXmlDocument doc;
+  if (!doc.LoadFile(path.c_str())) {
+    throw ModelError("models: " + path + ":" + std::to_string(doc.ErrorRow()) +
+                     ": not readable XML: " + doc.ErrorDesc() + ". Fix the XML");
+  }
+  const TiXmlElement* robot = doc.RootElement();
+  std::vector<GazeboSensor> sensors;
+  if (!robot) return sensors;
+  auto where = [&](const TiXmlElement* e, const std::string& what) {
+    return "models: " + path + ":" + std::to_string(e->Row()) + ": " + what;
+  };
+  auto numbers = [&](const TiXmlElement* e, std::size_t count, const std::string& what) {
+    std::vector<double> v;
+    std::stringstream text(e->GetText() ? e->GetText() : "");
+    for (double x; text >> x;) v.push_back(x);
+    text.clear();
+    std::string left;
+    text >> left;
+    if (v.size() != count || !left.empty() ||
+        !std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); })) {
+      throw ModelError(where(e, what + " '" + (e->GetText() ? e->GetText() : "") + "' is not " +
+                                    std::to_string(count) + " finite number" +
+                                    (count > 1 ? "s" : "") + ". Fix the value"));
+    }
+    return v;
+  };
+  for (const TiXmlElement* g = robot->FirstChildElement("gazebo"); g;
+       g = g->NextSiblingElement("gazebo")) {
+    const char* reference = g->Attribute("reference");
+    if (!reference) continue;
+    for (const TiXmlElement* e = g->FirstChildElement("sensor"); e;
+         e = e->NextSiblingElement("sensor")) {
+      GazeboSensor s;
+      s.link = reference;
+      s.name = e->Attribute("name") ? e->Attribute("name") : "";
+      s.type = e->Attribute("type") ? e->Attribute("type") : "";
+      s.line = e->Row();
+      const std::string what = "<sensor name=\"" + s.name + "\">";
+      if (const TiXmlElement* pose = e->FirstChildElement("pose")) {
+        const auto v = numbers(pose, 6, what + " <pose> (x y z roll pitch yaw)");
+        s.pose.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+        s.pose.linear() = rpy_matrix(v[3], v[4], v[5]);
+      }
+      if (s.type == "camera") {
+        const TiXmlElement* camera = e->FirstChildElement("camera");
+        const TiXmlElement* fov = camera ? camera->FirstChildElement("horizontal_fov") : nullptr;
+        const TiXmlElement* image = camera ? camera->FirstChildElement("image") : nullptr;
+        const TiXmlElement* width = image ? image->FirstChildElement("width") : nullptr;
+        const TiXmlElement* height = image ? image->FirstChildElement("height") : nullptr;
+        if (!fov || !width || !height) {
+          throw ModelError(where(e, what + " of type camera lacks <camera><horizontal_fov> or "
+                                           "<image><width>/<height>. Fix: give them, or "
+                                           "--camera-source link with camera links"));
+        }
+        s.horizontal_fov_rad = numbers(fov, 1, what + " <horizontal_fov>")[0];
+        const double w = numbers(width, 1, what + " <width>")[0];
+        const double h = numbers(height, 1, what + " <height>")[0];
+        if (!(s.horizontal_fov_rad > 0.02 && s.horizontal_fov_rad < 3.0) || w < 1 || h < 1 ||
+            w > 8192 || h > 8192 || w != std::floor(w) || h != std::floor(h)) {
+          throw ModelError(where(e, what + ": horizontal_fov " + num(s.horizontal_fov_rad) +
+                                        " rad or image " + num(w) + "x" + num(h) +
+                                        " out of range. Fix: a field of view in 0.02..3 rad "
+                                        "and whole image sizes in 1..8192"));
+        }
+        s.width_px = static_cast<int>(w);
+        s.height_px = static_cast<int>(h);
+      }
+      sensors.push_back(s);
+    }
+  }
+  return sensors;
 }
 
 // Loads a mesh with assimp and returns binary STL bytes (triangles in the file's coordinates,
@@ -153,6 +277,18 @@ std::string mesh_to_stl(const MeshAsset& asset, const std::string& where) {
   return stl;
 }
 
+// An eye camera: the MuJoCo camera frame (looking along -z, y up) in its link.
+struct CameraSpec {
+  std::string link;
+  Eigen::Isometry3d in_link = Eigen::Isometry3d::Identity();
+  double fovy_deg = 50;
+};
+
+// MJCF names of the six head joints, in the order neck pitch, roll, yaw, eyes tilt, left pan,
+// right pan (the simulation backend looks them up).
+constexpr const char* kCanonicalJoints[6] = {"neck_pitch", "neck_roll", "neck_yaw",
+                                             "eyes_tilt",  "l_eye_pan", "r_eye_pan"};
+
 class Builder {
  public:
   Builder(const ModelBuildOptions& options, urdf::ModelInterfaceSharedPtr model)
@@ -162,10 +298,17 @@ class Builder {
 
  private:
   std::string where(const std::string& element) const { return o_.urdf_path + ": " + element; }
-  urdf::JointConstSharedPtr require_joint(const std::string& name, const char* role) const;
+  urdf::JointConstSharedPtr require_joint(const std::string& name, const char* role);
   urdf::LinkConstSharedPtr require_link(const std::string& name, const char* role) const;
   void compute_zero_pose(const urdf::LinkConstSharedPtr& link, const Eigen::Isometry3d& world);
   bool moved_by_eye_joint(const urdf::LinkConstSharedPtr& link) const;
+  bool is_below(const std::string& link, const std::string& ancestor) const;
+  bool dropped(const urdf::JointConstSharedPtr& joint) const;
+  int count_links(const urdf::LinkConstSharedPtr& link) const;
+  void mark_needed(const std::string& link);
+  void choose_cameras();
+  void choose_imu();
+  double joint_damping(const urdf::JointConstSharedPtr& joint) const;
   void write_body(const urdf::LinkConstSharedPtr& link, int depth, std::string* xml);
   std::string mesh_for(const urdf::Mesh& mesh, const std::string& element);
 
@@ -174,16 +317,32 @@ class Builder {
   std::map<std::string, Eigen::Isometry3d> world_at_zero_;  // link frames at the zero pose
   std::map<std::string, MeshAsset> meshes_;                 // by MJCF mesh name
   std::set<std::string> eye_joint_names_;
+  std::string tilt_joint_name_;
+  std::string urdf_names_[6];  // the URDF's names of the head joints (kCanonicalJoints order)
+  std::map<std::string, std::string> canonical_;  // URDF joint name -> MJCF joint name
+  std::set<std::string> needed_links_;  // links on the way from the root to a head element
+  CameraSpec cameras_[2];               // left, right
+  int eye_width_px_ = 320, eye_height_px_ = 240;
+  Eigen::Vector3d imu_pos_in_link_ = Eigen::Vector3d::Zero();
+  bool absorb_damping_ = false;
+  std::vector<GazeboSensor> sensors_;
   Eigen::Quaterniond imu_quat_in_link_ = Eigen::Quaterniond::Identity();
   std::map<std::string, int> geom_count_;
+  ModelBuildResult result_;
 };
 
-urdf::JointConstSharedPtr Builder::require_joint(const std::string& name, const char* role) const {
+urdf::JointConstSharedPtr Builder::require_joint(const std::string& name, const char* role) {
   auto joint = model_->getJoint(name);
+  if (!joint && o_.auto_joint_names && (joint = model_->getJoint(name + "_joint"))) {
+    result_.conventions = "icub-models";
+  }
   if (!joint) {
     throw ModelError("models: " + where("joint '" + name + "'") +
-                     " not found; the builder needs it as " + role +
-                     " (add it to the URDF or change the joint names in the build options)");
+                     " not found" +
+                     (o_.auto_joint_names ? " (nor '" + name + "_joint')" : std::string()) +
+                     "; the builder needs it as " + role +
+                     ". Fix: give the URDF's joint names with --joints "
+                     "PITCH,ROLL,YAW,TILT,LEFT_PAN,RIGHT_PAN");
   }
   if (joint->type != urdf::Joint::REVOLUTE && joint->type != urdf::Joint::CONTINUOUS) {
     throw ModelError("models: " + where("joint '" + name + "'") + " must be revolute (it is " +
@@ -215,16 +374,142 @@ void Builder::compute_zero_pose(const urdf::LinkConstSharedPtr& link,
 bool Builder::moved_by_eye_joint(const urdf::LinkConstSharedPtr& link) const {
   for (auto l = link; l && l->parent_joint; l = l->getParent()) {
     if (eye_joint_names_.count(l->parent_joint->name) &&
-        l->parent_joint->name != o_.eye_joints.front()) {
+        l->parent_joint->name != tilt_joint_name_) {
       return true;  // below a per-eye pan joint (the shared tilt link itself is not an eye)
     }
   }
   return false;
 }
 
+bool Builder::is_below(const std::string& link, const std::string& ancestor) const {
+  for (auto l = model_->getLink(link); l; l = l->getParent()) {
+    if (l->name == ancestor) return true;
+  }
+  return false;
+}
+
+// Movable joints other than the head's six carry the rest of the robot (arms, legs): dropped
+// with everything below them, unless a head element is below (the torso: welded).
+bool Builder::dropped(const urdf::JointConstSharedPtr& joint) const {
+  return joint->type != urdf::Joint::FIXED && !canonical_.count(joint->name) &&
+         !needed_links_.count(joint->child_link_name);
+}
+
+int Builder::count_links(const urdf::LinkConstSharedPtr& link) const {
+  int n = 1;
+  for (const auto& j : link->child_joints) {
+    if (auto child = model_->getLink(j->child_link_name)) n += count_links(child);
+  }
+  return n;
+}
+
+void Builder::mark_needed(const std::string& link) {
+  for (auto l = model_->getLink(link); l; l = l->getParent()) needed_links_.insert(l->name);
+}
+
+double Builder::joint_damping(const urdf::JointConstSharedPtr& joint) const {
+  return joint && joint->dynamics ? joint->dynamics->damping : 0.0;
+}
+
+void Builder::choose_cameras() {
+  const bool links = model_->getLink(o_.left_camera_link) && model_->getLink(o_.right_camera_link);
+  if (o_.camera_source != "auto" && o_.camera_source != "link" && o_.camera_source != "sensor") {
+    throw ModelError("models: camera source '" + o_.camera_source +
+                     "' is not one of auto, link, sensor. Fix: --camera-source auto|link|sensor");
+  }
+  const bool use_links = o_.camera_source == "link" || (o_.camera_source == "auto" && links);
+  const char* side[2] = {"left", "right"};
+  if (use_links) {
+    const std::string names[2] = {o_.left_camera_link, o_.right_camera_link};
+    for (int i = 0; i < 2; ++i) {
+      require_link(names[i], i == 0 ? "the left eye camera frame" : "the right eye camera frame");
+      cameras_[i].link = names[i];
+      // MuJoCo cameras look along -z with +y up; the iKin eye frame looks along +z with y down:
+      // a half turn about x.
+      cameras_[i].in_link.linear() = Eigen::Quaterniond(0, 1, 0, 0).toRotationMatrix();
+      cameras_[i].fovy_deg = o_.eye_fovy_deg;
+      result_.report.push_back(std::string(side[i]) + "_eye: camera in link " + names[i] +
+                               " (iKin eye frame), fovy " + num(o_.eye_fovy_deg) + " deg, " +
+                               std::to_string(o_.eye_width_px) + "x" +
+                               std::to_string(o_.eye_height_px));
+    }
+    eye_width_px_ = o_.eye_width_px;
+    eye_height_px_ = o_.eye_height_px;
+    return;
+  }
+  // A Gazebo camera looks along its +x with z up: the MuJoCo camera's x (right) is its -y, y
+  // (up) its z, z (backward) its -x.
+  Eigen::Matrix3d gazebo_to_mujoco;
+  gazebo_to_mujoco.col(0) = -Eigen::Vector3d::UnitY();
+  gazebo_to_mujoco.col(1) = Eigen::Vector3d::UnitZ();
+  gazebo_to_mujoco.col(2) = -Eigen::Vector3d::UnitX();
+  const GazeboSensor* chosen[2] = {nullptr, nullptr};
+  const std::string pan_child[2] = {model_->getJoint(urdf_names_[4])->child_link_name,
+                                    model_->getJoint(urdf_names_[5])->child_link_name};
+  for (int i = 0; i < 2; ++i) {
+    for (const auto& sensor : sensors_) {
+      if (sensor.type == "camera" && is_below(sensor.link, pan_child[i])) {
+        chosen[i] = &sensor;
+        break;
+      }
+    }
+    if (!chosen[i]) {
+      throw ModelError("models: " + where("link '" + pan_child[i] + "'") +
+                       ": no Gazebo <sensor type=\"camera\"> on it or below it, and no camera "
+                       "links " +
+                       o_.left_camera_link + " / " + o_.right_camera_link +
+                       ". Fix: add the sensor, or name the eye camera links with "
+                       "--left-camera-link and --right-camera-link");
+    }
+    const GazeboSensor& c = *chosen[i];
+    cameras_[i].link = c.link;
+    cameras_[i].in_link = c.pose;
+    cameras_[i].in_link.linear() = c.pose.linear() * gazebo_to_mujoco;
+    // Square pixels: tan(fovy / 2) = tan(hfov / 2) x height / width.
+    cameras_[i].fovy_deg = 2.0 * std::atan(std::tan(0.5 * c.horizontal_fov_rad) * c.height_px /
+                                           c.width_px) *
+                           180.0 / std::numbers::pi;
+    result_.report.push_back(std::string(side[i]) + "_eye: sensor '" + c.name + "' on link " +
+                             c.link + " (" + o_.urdf_path + ":" + std::to_string(c.line) +
+                             "), " + std::to_string(c.width_px) + "x" +
+                             std::to_string(c.height_px) + ", horizontal fov " +
+                             num(c.horizontal_fov_rad) + " rad = fovy " +
+                             num(cameras_[i].fovy_deg) + " deg");
+  }
+  if (chosen[0]->width_px != chosen[1]->width_px || chosen[0]->height_px != chosen[1]->height_px ||
+      chosen[0]->horizontal_fov_rad != chosen[1]->horizontal_fov_rad) {
+    throw ModelError("models: " + o_.urdf_path + ":" + std::to_string(chosen[1]->line) +
+                     ": the eye camera sensors '" + chosen[0]->name + "' and '" +
+                     chosen[1]->name +
+                     "' differ in image size or field of view; the simulation renders both eyes "
+                     "alike. Fix: give them the same <image> and <horizontal_fov>");
+  }
+  eye_width_px_ = chosen[0]->width_px;
+  eye_height_px_ = chosen[0]->height_px;
+}
+
+void Builder::choose_imu() {
+  for (const auto& sensor : sensors_) {
+    if (sensor.type != "imu" || sensor.link != o_.imu_link) continue;
+    if (!o_.imu_sensor.empty() && sensor.name != o_.imu_sensor) continue;
+    imu_pos_in_link_ = sensor.pose.translation();
+    result_.report.push_back("imu: sensor '" + sensor.name + "' on link " + sensor.link + " (" +
+                             o_.urdf_path + ":" + std::to_string(sensor.line) + "), at " +
+                             vec3(imu_pos_in_link_) + " m in the link; axes the neck's");
+    return;
+  }
+  if (!o_.imu_sensor.empty()) {
+    throw ModelError("models: " + where("link '" + o_.imu_link + "'") +
+                     ": has no Gazebo <sensor type=\"imu\" name=\"" + o_.imu_sensor +
+                     "\">. Fix: name one of the URDF's IMU sensors with --imu-sensor, or leave it "
+                     "out (the IMU then sits at the link's origin)");
+  }
+  result_.report.push_back("imu: at the origin of link " + o_.imu_link + "; axes the neck's");
+}
+
 std::string Builder::mesh_for(const urdf::Mesh& mesh, const std::string& element) {
   MeshAsset asset;
-  asset.source_path = resolve_mesh(mesh.filename, o_.package_root);
+  asset.source_path = resolve_mesh(mesh.filename, o_.package_root, o_.urdf_path);
   asset.scale = Eigen::Vector3d(mesh.scale.x, mesh.scale.y, mesh.scale.z);
   const std::string stem = fs::path(asset.source_path).stem().string();
   std::string name = stem;
@@ -243,8 +528,9 @@ std::string Builder::mesh_for(const urdf::Mesh& mesh, const std::string& element
   if (!fs::is_regular_file(asset.source_path)) {
     throw ModelError("models: " + where(element) + ": mesh '" + mesh.filename + "' resolves to " +
                      asset.source_path +
-                     ", which does not exist (generate the meshes with `vorbench model build` or "
-                     "fix the filename / package root)");
+                     ", which does not exist. Fix: give the folder package:// stands for with "
+                     "--package-root (icub-models: the folder holding meshes_creo2urdf/), or fix "
+                     "the filename");
   }
   meshes_[name] = asset;
   return name;
@@ -260,17 +546,16 @@ void Builder::write_body(const urdf::LinkConstSharedPtr& link, int depth, std::s
 
   const auto& joint = link->parent_joint;
   const bool is_eye = joint && eye_joint_names_.count(joint->name);
-  if (joint && joint->type != urdf::Joint::FIXED) {
-    if (joint->type != urdf::Joint::REVOLUTE && joint->type != urdf::Joint::CONTINUOUS) {
-      throw ModelError("models: " + where("joint '" + joint->name + "'") +
-                       ": only revolute, continuous and fixed joints are supported");
-    }
+  // A movable joint that is not one of the head's is welded (write_body is not called for the
+  // dropped ones).
+  const bool moves = joint && joint->type != urdf::Joint::FIXED && canonical_.count(joint->name);
+  if (moves) {
     Eigen::Vector3d axis(joint->axis.x, joint->axis.y, joint->axis.z);
     if (axis.norm() < 1e-9) {
       throw ModelError("models: " + where("joint '" + joint->name + "'") + ": axis is zero");
     }
-    std::string j = in + "<joint name=\"" + joint->name + "\" type=\"hinge\" axis=\"" +
-                    vec3(axis.normalized()) + "\"";
+    std::string j = in + "<joint name=\"" + canonical_.at(joint->name) +
+                    "\" type=\"hinge\" axis=\"" + vec3(axis.normalized()) + "\"";
     if (joint->type == urdf::Joint::REVOLUTE) {
       if (!joint->limits) {
         throw ModelError("models: " + where("joint '" + joint->name + "'") +
@@ -279,7 +564,7 @@ void Builder::write_body(const urdf::LinkConstSharedPtr& link, int depth, std::s
       j += " limited=\"true\" range=\"" + num(joint->limits->lower) + " " +
            num(joint->limits->upper) + "\"";
     }
-    const double damping = joint->dynamics ? joint->dynamics->damping : 0.0;
+    const double damping = absorb_damping_ ? 0.0 : joint_damping(joint);
     const double friction = joint->dynamics ? joint->dynamics->friction : 0.0;
     const double armature = is_eye ? o_.eye_armature_kg_m2 : o_.neck_armature_kg_m2;
     j += " damping=\"" + num(damping) + "\" frictionloss=\"" + num(friction) + "\" armature=\"" +
@@ -302,7 +587,7 @@ void Builder::write_body(const urdf::LinkConstSharedPtr& link, int depth, std::s
             "\" fullinertia=\"" + num(body_inertia(0, 0)) + " " + num(body_inertia(1, 1)) + " " +
             num(body_inertia(2, 2)) + " " + num(body_inertia(0, 1)) + " " +
             num(body_inertia(0, 2)) + " " + num(body_inertia(1, 2)) + "\"/>\n";
-  } else if (joint && joint->type != urdf::Joint::FIXED) {
+  } else if (moves) {
     throw ModelError("models: " + where("link '" + link->name + "'") + " is moved by joint '" +
                      joint->name + "' but has no <inertial> (give it a mass and an inertia)");
   }
@@ -352,20 +637,18 @@ void Builder::write_body(const urdf::LinkConstSharedPtr& link, int depth, std::s
   }
 
   if (link->name == o_.imu_link) {
-    *xml += in + "<site name=\"imu\" pos=\"0 0 0\" quat=\"" + quat_wxyz(imu_quat_in_link_) +
-            "\" size=\"0.005\" group=\"4\"/>\n";
+    *xml += in + "<site name=\"imu\" pos=\"" + vec3(imu_pos_in_link_) + "\" quat=\"" +
+            quat_wxyz(imu_quat_in_link_) + "\" size=\"0.005\" group=\"4\"/>\n";
   }
-  // MuJoCo cameras look along -z with +y up; the iKin eye frame looks along +z with y down:
-  // a half turn about x.
-  if (link->name == o_.left_camera_link || link->name == o_.right_camera_link) {
-    *xml += in + "<camera name=\"" +
-            std::string(link->name == o_.left_camera_link ? "left_eye" : "right_eye") +
-            "\" pos=\"0 0 0\" quat=\"0 1 0 0\" fovy=\"" + num(o_.eye_fovy_deg) + "\"/>\n";
+  for (int i = 0; i < 2; ++i) {
+    if (link->name != cameras_[i].link) continue;
+    *xml += in + "<camera name=\"" + std::string(i == 0 ? "left_eye" : "right_eye") + "\" " +
+            pose_attrs(cameras_[i].in_link) + " fovy=\"" + num(cameras_[i].fovy_deg) + "\"/>\n";
   }
 
   for (const auto& child_joint : link->child_joints) {
     auto child = model_->getLink(child_joint->child_link_name);
-    if (child) write_body(child, depth + 1, xml);
+    if (child && !dropped(child_joint)) write_body(child, depth + 1, xml);
   }
   *xml += pad + "</body>\n";
 }
@@ -380,13 +663,77 @@ ModelBuildResult Builder::build() {
   const char* neck_roles[] = {"the neck pitch joint", "the neck roll joint", "the neck yaw joint"};
   const char* eye_roles[] = {"the eye tilt joint", "the left eye pan joint",
                              "the right eye pan joint"};
+  result_.conventions = "vorbench";
   std::vector<urdf::JointConstSharedPtr> neck, eyes;
   for (int i = 0; i < 3; ++i) neck.push_back(require_joint(o_.neck_joints[i], neck_roles[i]));
   for (int i = 0; i < 3; ++i) eyes.push_back(require_joint(o_.eye_joints[i], eye_roles[i]));
-  for (const auto& e : o_.eye_joints) eye_joint_names_.insert(e);
-  auto left_cam = require_link(o_.left_camera_link, "the left eye camera frame");
-  auto right_cam = require_link(o_.right_camera_link, "the right eye camera frame");
+  std::string mapping = "joints (MJCF <- URDF):";
+  for (int i = 0; i < 6; ++i) {
+    const auto& j = i < 3 ? neck[static_cast<std::size_t>(i)] : eyes[static_cast<std::size_t>(i - 3)];
+    if (canonical_.count(j->name)) {
+      throw ModelError("models: " + where("joint '" + j->name + "'") +
+                       " is named for two of the head's joints. Fix: give six different names");
+    }
+    canonical_[j->name] = kCanonicalJoints[i];
+    urdf_names_[i] = j->name;
+    if (i >= 3) eye_joint_names_.insert(j->name);
+    mapping += std::string(i ? "," : "") + " " + kCanonicalJoints[i] + " <- " + j->name;
+  }
+  tilt_joint_name_ = eyes[0]->name;
+  result_.report.push_back("conventions: " + result_.conventions);
+  result_.report.push_back(mapping);
   require_link(o_.imu_link, "the IMU link");
+  if (o_.servo_absorbs_damping != "auto" && o_.servo_absorbs_damping != "on" &&
+      o_.servo_absorbs_damping != "off") {
+    throw ModelError("models: servo_absorbs_damping '" + o_.servo_absorbs_damping +
+                     "' is not one of auto, on, off. Fix: --servo-absorbs-damping auto|on|off");
+  }
+  absorb_damping_ = o_.servo_absorbs_damping == "on" ||
+                    (o_.servo_absorbs_damping == "auto" && result_.conventions == "icub-models");
+  sensors_ = read_gazebo_sensors(o_.urdf_path);
+  choose_cameras();
+  choose_imu();
+  auto left_cam = model_->getLink(cameras_[0].link);
+  auto right_cam = model_->getLink(cameras_[1].link);
+  for (const auto& j : neck) mark_needed(j->child_link_name);
+  for (const auto& j : eyes) mark_needed(j->child_link_name);
+  mark_needed(cameras_[0].link);
+  mark_needed(cameras_[1].link);
+  mark_needed(o_.imu_link);
+  {
+    std::string welded, dropped_joints;
+    int dropped_links = 0;
+    // Walk the kept tree: a dropped joint takes its whole branch.
+    std::function<void(const urdf::LinkConstSharedPtr&)> walk =
+        [&](const urdf::LinkConstSharedPtr& link) {
+          for (const auto& joint : link->child_joints) {
+            auto child = model_->getLink(joint->child_link_name);
+            if (!child) continue;
+            if (dropped(joint)) {
+              dropped_joints += (dropped_joints.empty() ? "" : ", ") + joint->name;
+              dropped_links += count_links(child);
+              continue;
+            }
+            if (joint->type != urdf::Joint::FIXED && !canonical_.count(joint->name))
+              welded += (welded.empty() ? "" : ", ") + joint->name;
+            walk(child);
+          }
+        };
+    walk(model_->getRoot());
+    if (!welded.empty()) result_.report.push_back("welded (not moved): " + welded);
+    if (!dropped_joints.empty()) {
+      result_.report.push_back("dropped: " + std::to_string(dropped_links) +
+                               " links moved by " + dropped_joints);
+    }
+    if (absorb_damping_) {
+      std::string d = "servos absorb the joint damping (N m s/rad):";
+      for (int i = 0; i < 6; ++i) {
+        d += std::string(i ? "," : "") + " " + kCanonicalJoints[i] + " " +
+             num(joint_damping(model_->getJoint(urdf_names_[i])));
+      }
+      result_.report.push_back(d);
+    }
+  }
   for (const auto& j : eyes) {
     if (!j->limits || j->limits->velocity <= 0) {
       throw ModelError("models: " + where("joint '" + j->name + "' <limit>") +
@@ -416,10 +763,12 @@ ModelBuildResult Builder::build() {
   // The target plane faces the eyes, target_distance_m along their optical axis (+z of the
   // camera frames) from the midpoint between them.
   const Eigen::Isometry3d root_in_world(Eigen::Translation3d(0, 0, o_.root_height_m));
-  const Eigen::Isometry3d lc = root_in_world * world_at_zero_.at(left_cam->name);
-  const Eigen::Isometry3d rc = root_in_world * world_at_zero_.at(right_cam->name);
+  const Eigen::Isometry3d lc =
+      root_in_world * world_at_zero_.at(left_cam->name) * cameras_[0].in_link;
+  const Eigen::Isometry3d rc =
+      root_in_world * world_at_zero_.at(right_cam->name) * cameras_[1].in_link;
   const Eigen::Vector3d eyes_mid = 0.5 * (lc.translation() + rc.translation());
-  const Eigen::Vector3d optical = lc.linear().col(2).normalized();
+  const Eigen::Vector3d optical = -lc.linear().col(2).normalized();
   const Eigen::Vector3d target_centre = eyes_mid + o_.target_distance_m * optical;
   Eigen::Matrix3d target_axes;  // plane z toward the eyes, plane y up
   target_axes.col(2) = -optical;
@@ -431,7 +780,7 @@ ModelBuildResult Builder::build() {
 
   fs::create_directories(fs::path(o_.out_dir) / "meshes");
   fs::create_directories(fs::path(o_.out_dir) / "textures");
-  ModelBuildResult result;
+  ModelBuildResult result = result_;
   for (const auto& [name, asset] : meshes_) {
     const std::string path = (fs::path(o_.out_dir) / "meshes" / asset.stl_file).string();
     write_file_atomically(path, mesh_to_stl(asset, o_.urdf_path + ": mesh '" + name + "'"));
@@ -446,8 +795,8 @@ ModelBuildResult Builder::build() {
   write_png_rgb(texture_path, tex.width_px, tex.height_px, make_noise_texture(tex));
   result.files_written.push_back(texture_path);
 
-  const int off_w = std::max(o_.eye_width_px, o_.scene_width_px);
-  const int off_h = std::max(o_.eye_height_px, o_.scene_height_px);
+  const int off_w = std::max(eye_width_px_, o_.scene_width_px);
+  const int off_h = std::max(eye_height_px_, o_.scene_height_px);
   const Eigen::Vector3d head_at_zero =
       (root_in_world * world_at_zero_.at(o_.imu_link)).translation();
   std::string x;
@@ -468,6 +817,10 @@ ModelBuildResult Builder::build() {
   x += "    <headlight ambient=\"0.45 0.45 0.45\" diffuse=\"0 0 0\" specular=\"0 0 0\"/>\n";
   x += "    <map znear=\"0.005\" zfar=\"30\"/>\n";
   x += "  </visual>\n";
+  x += "  <custom>\n";
+  x += "    <numeric name=\"eye_width_px\" data=\"" + std::to_string(eye_width_px_) + "\"/>\n";
+  x += "    <numeric name=\"eye_height_px\" data=\"" + std::to_string(eye_height_px_) + "\"/>\n";
+  x += "  </custom>\n";
   x += "  <statistic extent=\"2\" center=\"" + vec3(head_at_zero) + "\"/>\n";
   x += "  <asset>\n";
   for (const auto& [name, asset] : meshes_) {
@@ -563,23 +916,26 @@ ModelBuildResult Builder::build() {
   x += "  </worldbody>\n";
 
   x += "  <actuator>\n";
+  auto mjcf = [&](const urdf::JointConstSharedPtr& j) { return canonical_.at(j->name); };
   for (const auto& j : neck) {
+    const double kv = o_.neck_kv_nm_s_per_rad + (absorb_damping_ ? joint_damping(j) : 0.0);
     const double effort = j->limits && j->limits->effort > 0 ? j->limits->effort : 5.0;
     const double vmax =
         j->limits && j->limits->velocity > 0 ? j->limits->velocity : 17.453292519943297;
-    x += "    <position name=\"" + j->name + "_position\" joint=\"" + j->name + "\" kp=\"" +
+    x += "    <position name=\"" + mjcf(j) + "_position\" joint=\"" + mjcf(j) + "\" kp=\"" +
          num(o_.neck_kp_nm_per_rad) + "\" ctrllimited=\"true\" ctrlrange=\"" +
          num(j->limits->lower) + " " + num(j->limits->upper) +
          "\" forcelimited=\"true\" forcerange=\"" + num(-effort) + " " + num(effort) + "\"/>\n";
-    x += "    <velocity name=\"" + j->name + "_velocity\" joint=\"" + j->name + "\" kv=\"" +
-         num(o_.neck_kv_nm_s_per_rad) + "\" ctrllimited=\"true\" ctrlrange=\"" + num(-vmax) + " " +
+    x += "    <velocity name=\"" + mjcf(j) + "_velocity\" joint=\"" + mjcf(j) + "\" kv=\"" +
+         num(kv) + "\" ctrllimited=\"true\" ctrlrange=\"" + num(-vmax) + " " +
          num(vmax) + "\" forcelimited=\"true\" forcerange=\"" + num(-effort) + " " + num(effort) +
          "\"/>\n";
   }
   for (const auto& j : eyes) {
+    const double kv = o_.eye_kv_nm_s_per_rad + (absorb_damping_ ? joint_damping(j) : 0.0);
     const double effort = j->limits->effort > 0 ? j->limits->effort : 1.5;
-    x += "    <velocity name=\"" + j->name + "_velocity\" joint=\"" + j->name + "\" kv=\"" +
-         num(o_.eye_kv_nm_s_per_rad) + "\" ctrllimited=\"true\" ctrlrange=\"" +
+    x += "    <velocity name=\"" + mjcf(j) + "_velocity\" joint=\"" + mjcf(j) + "\" kv=\"" +
+         num(kv) + "\" ctrllimited=\"true\" ctrlrange=\"" +
          num(-j->limits->velocity) + " " + num(j->limits->velocity) +
          "\" forcelimited=\"true\" forcerange=\"" + num(-effort) + " " + num(effort) + "\"/>\n";
   }
@@ -613,10 +969,9 @@ ModelBuildResult build_mjcf(const ModelBuildOptions& options) {
 }
 
 ModelBuildResult build_icub_head_model(const std::string& source_dir, ModelBuildOptions options) {
-  if (options.urdf_path.empty()) {
-    options.urdf_path = (fs::path(source_dir) / "models" / "icub_head.urdf").string();
-  }
-  if (options.package_root.empty()) {
+  const bool own = options.urdf_path.empty();
+  if (own) options.urdf_path = (fs::path(source_dir) / "models" / "icub_head.urdf").string();
+  if (own && options.package_root.empty()) {
     options.package_root = (fs::path(options.out_dir) / "generated").string();
     write_icub_head_meshes((fs::path(options.package_root) / "meshes").string());
   }

@@ -3,7 +3,10 @@
 // camera. The output is deterministic: same inputs, same bytes.
 //
 // Names in the MJCF (the simulation backend looks them up):
-//   joints     the URDF's revolute joints, same names
+//   joints     the head's six joints under the canonical names neck_pitch, neck_roll, neck_yaw,
+//              eyes_tilt, l_eye_pan, r_eye_pan (whatever the URDF calls them); every other
+//              movable joint is welded (on the way from the root to the neck) or dropped with
+//              the links it moves (arms, legs)
 //   actuators  <neck joint>_position and <neck joint>_velocity (position + velocity servos),
 //              <eye joint>_velocity (velocity servos)
 //   cameras    left_eye, right_eye (in the camera-frame links, looking along the frame's +z),
@@ -11,6 +14,7 @@
 //   sensors    head_gyro, head_accelerometer at site imu (site axes: x = neck pitch axis,
 //              y = neck roll axis, z = neck yaw axis at the zero pose, iCub joint signs)
 //   geom groups 1 head and neck, 2 eyes (hidden from the eye cameras), 3 scene
+//   custom     numerics eye_width_px, eye_height_px: the eye cameras' resolution
 #pragma once
 
 #include <cstdint>
@@ -37,11 +41,32 @@ struct ModelBuildOptions {
   int scene_width_px = 640, scene_height_px = 480;
   double physics_dt_s = 0.001;
 
+  // The URDF's names of the six head joints. With auto_joint_names, a name the URDF lacks is
+  // also tried as NAME_joint (the icub-models spelling: l_eye_pan_joint); finding one that way
+  // marks the URDF as an icub-models one (ModelBuildResult::conventions).
   std::vector<std::string> neck_joints = {"neck_pitch", "neck_roll", "neck_yaw"};
   std::vector<std::string> eye_joints = {"eyes_tilt", "l_eye_pan", "r_eye_pan"};
+  bool auto_joint_names = true;
+  // Eye cameras. camera_source "link": a camera in each of these links, looking along the link's
+  // +z with y down (the iKin eye frame), eye_fovy_deg and eye_width_px x eye_height_px.
+  // "sensor": the Gazebo <sensor type="camera"> on the link each eye pan joint moves (or a link
+  // below it), with the sensor's <pose>, <horizontal_fov> and <image> size (a Gazebo camera looks
+  // along its +x with z up). "auto": the links when the URDF has them, the sensors otherwise.
+  std::string camera_source = "auto";
   std::string left_camera_link = "l_eye_camera_frame";
   std::string right_camera_link = "r_eye_camera_frame";
+  // The IMU site sits at the <pose> of the Gazebo <sensor type="imu"> on imu_link (imu_sensor by
+  // name; empty: the first one there), at imu_link's origin when there is none. Its axes are the
+  // neck's (x pitch, y roll, z yaw): a gyro's mounting only rotates what it reads.
   std::string imu_link = "head";
+  std::string imu_sensor;
+  // The neck and eye velocity servos take over the URDF joint damping: the joint gets none and
+  // the servo's kv grows by it, which is a servo with a feedforward of the damping torque at the
+  // commanded velocity (the integral action of the robot's velocity PIDs). Without it a
+  // damping d leaves the joint at kv / (kv + d) of the commanded speed. "auto": on for
+  // icub-models URDFs (every joint damping 2 N m s/rad, a Gazebo setting that Gazebo's own PIDs
+  // override), off otherwise; "on", "off".
+  std::string servo_absorbs_damping = "auto";
 
   // Servos. Armature is the motor's reflected inertia (rotor inertia x gear ratio^2); the eye
   // velocity servo's time constant is about armature / kv (2.5 ms). Explicit integration of the
@@ -64,6 +89,9 @@ struct ModelBuildOptions {
 struct ModelBuildResult {
   std::string mjcf_path;
   std::vector<std::string> files_written;
+  std::string conventions;  // "icub-models" (joint names found as NAME_joint) or "vorbench"
+  // What the build took from the URDF, one line each (joints, cameras, IMU, dropped links).
+  std::vector<std::string> report;
 };
 
 // Parses options.urdf_path, loads and converts its meshes into out_dir/meshes (binary STL), writes

@@ -164,12 +164,12 @@ SimBackend::SimBackend(const SimBackendOptions& options) : impl_(std::make_uniqu
     throw SimError("sim: physics_dt_s " + std::to_string(s.o.physics_dt_s) +
                    " is outside (0, 0.004] s (the servos are integrated explicitly)");
   }
-  if (!(s.o.fps > 0) || s.o.eye_width_px <= 0 || s.o.eye_height_px <= 0 ||
+  if (!(s.o.fps > 0) || s.o.eye_width_px < 0 || s.o.eye_height_px < 0 ||
       s.o.scene_width_px <= 0 || s.o.scene_height_px <= 0 ||
       !(s.o.eye_fovy_deg == 0 || (s.o.eye_fovy_deg > 1 && s.o.eye_fovy_deg < 170))) {
     throw SimError(
-        "sim: fps, image sizes must be positive and eye_fovy_deg 0 (the model's) or "
-        "within 1..170");
+        "sim: fps, scene image sizes must be positive, eye image sizes 0 (the model's) or "
+        "positive, and eye_fovy_deg 0 (the model's) or within 1..170");
   }
   if (path.empty() || !std::filesystem::is_regular_file(path)) {
     throw SimError("sim: model file '" + path +
@@ -180,6 +180,19 @@ SimBackend::SimBackend(const SimBackendOptions& options) : impl_(std::make_uniqu
   s.m = mj_loadXML(path.c_str(), nullptr, error, sizeof error);
   if (!s.m) throw SimError("sim: cannot load " + path + ": " + error);
   s.d = mj_makeData(s.m);
+  // The model's eye resolution (a numeric of the model builder's), unless the options give one.
+  auto model_size = [&](const char* name, int fallback) {
+    const int id = mj_name2id(s.m, mjOBJ_NUMERIC, name);
+    if (id < 0 || s.m->numeric_size[id] < 1) return fallback;
+    return static_cast<int>(s.m->numeric_data[s.m->numeric_adr[id]]);
+  };
+  if (s.o.eye_width_px == 0) s.o.eye_width_px = model_size("eye_width_px", 320);
+  if (s.o.eye_height_px == 0) s.o.eye_height_px = model_size("eye_height_px", 240);
+  if (s.o.eye_width_px <= 0 || s.o.eye_height_px <= 0) {
+    throw SimError("sim: " + path + ": the eye image size " + std::to_string(s.o.eye_width_px) +
+                   "x" + std::to_string(s.o.eye_height_px) +
+                   " is not positive (rebuild the model with `vorbench model build`)");
+  }
   s.m->opt.timestep = s.o.physics_dt_s;
 
   for (int i = 0; i < 3; ++i) {

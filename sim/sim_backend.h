@@ -29,7 +29,9 @@ namespace vorbench::sim {
 struct SimBackendOptions {
   std::string model_path;       // MJCF; empty: the model the build wrote (default_sim_model_path())
   double physics_dt_s = 0.001;  // 0 < dt <= 4 ms (the servos' explicit-integration bound)
-  int eye_width_px = 320, eye_height_px = 240;
+  // Eye image size; 0 keeps the model's (the numerics eye_width_px, eye_height_px the builder
+  // writes: the URDF's camera sensors, or 320x240).
+  int eye_width_px = 0, eye_height_px = 0;
   // Vertical field of view of both eye cameras; 0 keeps the model's (the builder's default: 50).
   double eye_fovy_deg = 0.0;
   int scene_width_px = 640, scene_height_px = 480;

@@ -43,3 +43,13 @@ add_test(NAME live_browser
          COMMAND python3 ${CMAKE_SOURCE_DIR}/tests/live_browser_test.py
                  $<TARGET_FILE:vorbench> ${CMAKE_BINARY_DIR}/test_artefacts)
 set_tests_properties(live_browser PROPERTIES LABELS realtime SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The official iCub head (robotology icub-models, found through VORBENCH_ICUB_MODELS; not part of
+# the project): model build --urdf, both eyes' snapshots, a 20-trial h150 run with --backend sim
+# --model whose MAE falls. Skipped (exit 77) when the variable is not set.
+if(TARGET vorbench_sim AND TARGET vorbench_models)
+add_test(NAME icub_models_run
+         COMMAND python3 ${CMAKE_SOURCE_DIR}/tests/icub_models_run_test.py
+                 $<TARGET_FILE:vorbench> ${CMAKE_BINARY_DIR}/test_artefacts/icub_models_run)
+set_tests_properties(icub_models_run PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 900)
+endif()
