@@ -56,9 +56,9 @@ const vorbench::app::CommandRegistration kModel{
       build->add_option("--imu-sensor", args->options.imu_sensor,
                         "Gazebo IMU sensor on --imu-link that places the IMU (default: the first)");
       build
-          ->add_option("--servo-absorbs-damping", args->options.servo_absorbs_damping,
-                       "The head servos take over the URDF joint damping (auto: for icub-models "
-                       "URDFs)")
+          ->add_option("--servo-damping-feedforward", args->options.servo_damping_feedforward,
+                       "The head servos add the URDF joint damping torque at the commanded "
+                       "velocity (auto: for icub-models URDFs)")
           ->check(CLI::IsMember({"auto", "on", "off"}))
           ->capture_default_str();
       build

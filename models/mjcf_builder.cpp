@@ -6,6 +6,7 @@
 #include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <assimp/Importer.hpp>
@@ -231,7 +232,8 @@ std::vector<GazeboSensor> read_gazebo_sensors(const std::string& path) {
 
 // Loads a mesh with assimp and returns binary STL bytes (triangles in the file's coordinates,
 // scaled). Throws ModelError naming the URDF, link and file.
-std::string mesh_to_stl(const MeshAsset& asset, const std::string& where) {
+// A mesh's triangles (three vertices each, in the file's coordinates, scaled), loaded with assimp.
+std::vector<Eigen::Vector3d> load_triangles(const MeshAsset& asset, const std::string& where) {
   if (!fs::is_regular_file(asset.source_path)) {
     throw ModelError("models: " + where + ": mesh file " + asset.source_path +
                      " does not exist (generate the meshes or fix the filename)");
@@ -244,28 +246,36 @@ std::string mesh_to_stl(const MeshAsset& asset, const std::string& where) {
     throw ModelError("models: " + where + ": cannot load mesh " + asset.source_path + ": " +
                      importer.GetErrorString());
   }
-  std::vector<float> triangles;  // 12 floats each: normal, three vertices
+  std::vector<Eigen::Vector3d> vertices;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* mesh = scene->mMeshes[m];
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
       if (face.mNumIndices != 3) continue;  // points and lines carry no surface
-      Eigen::Vector3d v[3];
       for (int k = 0; k < 3; ++k) {
         const aiVector3D& p = mesh->mVertices[face.mIndices[k]];
-        v[k] = Eigen::Vector3d(p.x, p.y, p.z).cwiseProduct(asset.scale);
+        vertices.push_back(Eigen::Vector3d(p.x, p.y, p.z).cwiseProduct(asset.scale));
       }
-      Eigen::Vector3d n = (v[1] - v[0]).cross(v[2] - v[0]);
-      if (n.norm() > 0) n.normalize();
-      for (int k = 0; k < 3; ++k) triangles.push_back(static_cast<float>(n[k]));
-      for (const auto& p : v)
-        for (int k = 0; k < 3; ++k) triangles.push_back(static_cast<float>(p[k]));
     }
   }
-  const std::uint32_t count = static_cast<std::uint32_t>(triangles.size() / 12);
-  if (count == 0) {
+  if (vertices.empty()) {
     throw ModelError("models: " + where + ": mesh " + asset.source_path + " has no triangles");
   }
+  return vertices;
+}
+
+std::string mesh_to_stl(const MeshAsset& asset, const std::string& where) {
+  const std::vector<Eigen::Vector3d> vertices = load_triangles(asset, where);
+  std::vector<float> triangles;  // 12 floats each: normal, three vertices
+  for (std::size_t t = 0; t + 2 < vertices.size(); t += 3) {
+    const Eigen::Vector3d* v = &vertices[t];
+    Eigen::Vector3d n = (v[1] - v[0]).cross(v[2] - v[0]);
+    if (n.norm() > 0) n.normalize();
+    for (int k = 0; k < 3; ++k) triangles.push_back(static_cast<float>(n[k]));
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) triangles.push_back(static_cast<float>(v[i][k]));
+  }
+  const std::uint32_t count = static_cast<std::uint32_t>(triangles.size() / 12);
   std::string stl(80, '\0');
   const char header[] = "binary STL written by the vorbench model builder";
   std::memcpy(stl.data(), header, sizeof header - 1);
@@ -309,6 +319,8 @@ class Builder {
   void choose_cameras();
   void choose_imu();
   double joint_damping(const urdf::JointConstSharedPtr& joint) const;
+  void check_inertia(const urdf::LinkConstSharedPtr& link, const Eigen::Vector3d& com,
+                     double mass, Eigen::Matrix3d* inertia);
   void write_body(const urdf::LinkConstSharedPtr& link, int depth, std::string* xml);
   std::string mesh_for(const urdf::Mesh& mesh, const std::string& element);
 
@@ -324,7 +336,7 @@ class Builder {
   CameraSpec cameras_[2];               // left, right
   int eye_width_px_ = 320, eye_height_px_ = 240;
   Eigen::Vector3d imu_pos_in_link_ = Eigen::Vector3d::Zero();
-  bool absorb_damping_ = false;
+  bool damping_feedforward_ = false;
   std::vector<GazeboSensor> sensors_;
   Eigen::Quaterniond imu_quat_in_link_ = Eigen::Quaterniond::Identity();
   std::map<std::string, int> geom_count_;
@@ -536,6 +548,65 @@ std::string Builder::mesh_for(const urdf::Mesh& mesh, const std::string& element
   return name;
 }
 
+// No body of mass m lying within R of its centre of mass has a moment of inertia above m R^2.
+// An inertia above that bound (icub-models gives several links a placeholder 0.01 kg m^2, e.g. a
+// 33 g eye 2 cm across) is replaced by that of the link's visual meshes as a uniform solid of the
+// link's mass, about its centre of mass: the placeholder would make the eye a flywheel that the
+// head's accelerations drag and its servo hardly turns.
+void Builder::check_inertia(const urdf::LinkConstSharedPtr& link, const Eigen::Vector3d& com,
+                            double mass, Eigen::Matrix3d* inertia) {
+  std::vector<Eigen::Vector3d> v;  // triangles in the link frame
+  for (const auto& visual : link->visual_array) {
+    if (!visual || !visual->geometry || visual->geometry->type != urdf::Geometry::MESH) continue;
+    const auto& mesh = static_cast<const urdf::Mesh&>(*visual->geometry);
+    MeshAsset asset;
+    asset.source_path = resolve_mesh(mesh.filename, o_.package_root, o_.urdf_path);
+    asset.scale = Eigen::Vector3d(mesh.scale.x, mesh.scale.y, mesh.scale.z);
+    if (!fs::is_regular_file(asset.source_path)) return;  // mesh_for reports it
+    const Eigen::Isometry3d at = to_isometry(visual->origin);
+    for (const auto& p : load_triangles(asset, where("link '" + link->name + "'")))
+      v.push_back(at * p);
+  }
+  if (v.empty()) return;
+  double r2 = 0;
+  for (const auto& p : v) r2 = std::max(r2, (p - com).squaredNorm());
+  const double largest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(*inertia).eigenvalues()(2);
+  if (largest <= mass * r2 * (1 + 1e-9)) return;
+  // Volume integrals over signed tetrahedra (origin, triangle): volume, first and second moments.
+  double volume = 0;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d canonical;  // second moment of the unit tetrahedron, times 6
+  canonical << 2, 1, 1, 1, 2, 1, 1, 1, 2;
+  canonical /= 20.0;
+  for (std::size_t t = 0; t + 2 < v.size(); t += 3) {
+    Eigen::Matrix3d a;
+    a << v[t], v[t + 1], v[t + 2];
+    const double det = a.determinant();
+    volume += det / 6.0;
+    first += det / 24.0 * (v[t] + v[t + 1] + v[t + 2]);
+    second += det / 6.0 * (a * canonical * a.transpose());
+  }
+  Eigen::Matrix3d replaced;
+  std::string how;
+  if (std::fabs(volume) > 1e-12 && std::isfinite(volume)) {
+    if (volume < 0) volume = -volume, first = -first, second = -second;  // inward normals
+    const Eigen::Matrix3d about_com = second - first * com.transpose() - com * first.transpose() +
+                                      volume * com * com.transpose();
+    replaced = mass / volume *
+               (about_com.trace() * Eigen::Matrix3d::Identity() - about_com);
+    how = "its meshes as a uniform solid";
+  } else {  // no volume (an open surface): a uniform ball of its extent
+    replaced = 0.4 * mass * r2 * Eigen::Matrix3d::Identity();
+    how = "a uniform ball of its meshes' extent";
+  }
+  result_.report.push_back("inertia of link " + link->name + " from " + how + ": the URDF's " +
+                           num(largest) + " kg m^2 exceeds mass x extent^2 = " +
+                           num(mass * r2) + " kg m^2; now diagonal " +
+                           vec3(replaced.diagonal()));
+  *inertia = replaced;
+}
+
 void Builder::write_body(const urdf::LinkConstSharedPtr& link, int depth, std::string* xml) {
   const std::string pad(static_cast<std::size_t>(depth) * 2, ' ');
   Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
@@ -564,7 +635,7 @@ void Builder::write_body(const urdf::LinkConstSharedPtr& link, int depth, std::s
       j += " limited=\"true\" range=\"" + num(joint->limits->lower) + " " +
            num(joint->limits->upper) + "\"";
     }
-    const double damping = absorb_damping_ ? 0.0 : joint_damping(joint);
+    const double damping = joint_damping(joint);
     const double friction = joint->dynamics ? joint->dynamics->friction : 0.0;
     const double armature = is_eye ? o_.eye_armature_kg_m2 : o_.neck_armature_kg_m2;
     j += " damping=\"" + num(damping) + "\" frictionloss=\"" + num(friction) + "\" armature=\"" +
@@ -582,7 +653,8 @@ void Builder::write_body(const urdf::LinkConstSharedPtr& link, int depth, std::s
     inertia << in_.ixx, in_.ixy, in_.ixz, in_.ixy, in_.iyy, in_.iyz, in_.ixz, in_.iyz, in_.izz;
     const Eigen::Isometry3d frame = to_isometry(in_.origin);
     // URDF gives the inertia in the inertial frame; MJCF's fullinertia is in the body frame.
-    const Eigen::Matrix3d body_inertia = frame.linear() * inertia * frame.linear().transpose();
+    Eigen::Matrix3d body_inertia = frame.linear() * inertia * frame.linear().transpose();
+    check_inertia(link, frame.translation(), in_.mass, &body_inertia);
     *xml += in + "<inertial pos=\"" + vec3(frame.translation()) + "\" mass=\"" + num(in_.mass) +
             "\" fullinertia=\"" + num(body_inertia(0, 0)) + " " + num(body_inertia(1, 1)) + " " +
             num(body_inertia(2, 2)) + " " + num(body_inertia(0, 1)) + " " +
@@ -683,13 +755,13 @@ ModelBuildResult Builder::build() {
   result_.report.push_back("conventions: " + result_.conventions);
   result_.report.push_back(mapping);
   require_link(o_.imu_link, "the IMU link");
-  if (o_.servo_absorbs_damping != "auto" && o_.servo_absorbs_damping != "on" &&
-      o_.servo_absorbs_damping != "off") {
-    throw ModelError("models: servo_absorbs_damping '" + o_.servo_absorbs_damping +
-                     "' is not one of auto, on, off. Fix: --servo-absorbs-damping auto|on|off");
+  if (o_.servo_damping_feedforward != "auto" && o_.servo_damping_feedforward != "on" &&
+      o_.servo_damping_feedforward != "off") {
+    throw ModelError("models: servo_damping_feedforward '" + o_.servo_damping_feedforward +
+                     "' is not one of auto, on, off. Fix: --servo-damping-feedforward auto|on|off");
   }
-  absorb_damping_ = o_.servo_absorbs_damping == "on" ||
-                    (o_.servo_absorbs_damping == "auto" && result_.conventions == "icub-models");
+  damping_feedforward_ = o_.servo_damping_feedforward == "on" ||
+                    (o_.servo_damping_feedforward == "auto" && result_.conventions == "icub-models");
   sensors_ = read_gazebo_sensors(o_.urdf_path);
   choose_cameras();
   choose_imu();
@@ -725,8 +797,8 @@ ModelBuildResult Builder::build() {
       result_.report.push_back("dropped: " + std::to_string(dropped_links) +
                                " links moved by " + dropped_joints);
     }
-    if (absorb_damping_) {
-      std::string d = "servos absorb the joint damping (N m s/rad):";
+    if (damping_feedforward_) {
+      std::string d = "servos feed the joint damping forward (N m s/rad):";
       for (int i = 0; i < 6; ++i) {
         d += std::string(i ? "," : "") + " " + kCanonicalJoints[i] + " " +
              num(joint_damping(model_->getJoint(urdf_names_[i])));
@@ -820,6 +892,7 @@ ModelBuildResult Builder::build() {
   x += "  <custom>\n";
   x += "    <numeric name=\"eye_width_px\" data=\"" + std::to_string(eye_width_px_) + "\"/>\n";
   x += "    <numeric name=\"eye_height_px\" data=\"" + std::to_string(eye_height_px_) + "\"/>\n";
+  if (damping_feedforward_) x += "    <numeric name=\"servo_damping_feedforward\" data=\"1\"/>\n";
   x += "  </custom>\n";
   x += "  <statistic extent=\"2\" center=\"" + vec3(head_at_zero) + "\"/>\n";
   x += "  <asset>\n";
@@ -918,7 +991,7 @@ ModelBuildResult Builder::build() {
   x += "  <actuator>\n";
   auto mjcf = [&](const urdf::JointConstSharedPtr& j) { return canonical_.at(j->name); };
   for (const auto& j : neck) {
-    const double kv = o_.neck_kv_nm_s_per_rad + (absorb_damping_ ? joint_damping(j) : 0.0);
+    const double kv = o_.neck_kv_nm_s_per_rad;
     const double effort = j->limits && j->limits->effort > 0 ? j->limits->effort : 5.0;
     const double vmax =
         j->limits && j->limits->velocity > 0 ? j->limits->velocity : 17.453292519943297;
@@ -932,7 +1005,7 @@ ModelBuildResult Builder::build() {
          "\"/>\n";
   }
   for (const auto& j : eyes) {
-    const double kv = o_.eye_kv_nm_s_per_rad + (absorb_damping_ ? joint_damping(j) : 0.0);
+    const double kv = o_.eye_kv_nm_s_per_rad;
     const double effort = j->limits->effort > 0 ? j->limits->effort : 1.5;
     x += "    <velocity name=\"" + mjcf(j) + "_velocity\" joint=\"" + mjcf(j) + "\" kv=\"" +
          num(kv) + "\" ctrllimited=\"true\" ctrlrange=\"" +

@@ -14,7 +14,8 @@
 //   sensors    head_gyro, head_accelerometer at site imu (site axes: x = neck pitch axis,
 //              y = neck roll axis, z = neck yaw axis at the zero pose, iCub joint signs)
 //   geom groups 1 head and neck, 2 eyes (hidden from the eye cameras), 3 scene
-//   custom     numerics eye_width_px, eye_height_px: the eye cameras' resolution
+//   custom     numerics eye_width_px, eye_height_px: the eye cameras' resolution;
+//              servo_damping_feedforward 1 when the servos feed the joint damping forward
 #pragma once
 
 #include <cstdint>
@@ -60,13 +61,12 @@ struct ModelBuildOptions {
   // neck's (x pitch, y roll, z yaw): a gyro's mounting only rotates what it reads.
   std::string imu_link = "head";
   std::string imu_sensor;
-  // The neck and eye velocity servos take over the URDF joint damping: the joint gets none and
-  // the servo's kv grows by it, which is a servo with a feedforward of the damping torque at the
-  // commanded velocity (the integral action of the robot's velocity PIDs). Without it a
-  // damping d leaves the joint at kv / (kv + d) of the commanded speed. "auto": on for
-  // icub-models URDFs (every joint damping 2 N m s/rad, a Gazebo setting that Gazebo's own PIDs
-  // override), off otherwise; "on", "off".
-  std::string servo_absorbs_damping = "auto";
+  // The neck and eye servos add the joint's damping torque at the commanded velocity (the
+  // simulation reads the MJCF numeric servo_damping_feedforward), as the integral action of the
+  // robot's velocity PIDs would; without it a damping d leaves a velocity servo kv at
+  // kv / (kv + d) of the commanded speed. "auto": on for icub-models URDFs (every joint damping
+  // 2 N m s/rad, a Gazebo setting that Gazebo's own PIDs override), off otherwise; "on", "off".
+  std::string servo_damping_feedforward = "auto";
 
   // Servos. Armature is the motor's reflected inertia (rotor inertia x gear ratio^2); the eye
   // velocity servo's time constant is about armature / kv (2.5 ms). Explicit integration of the

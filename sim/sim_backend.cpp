@@ -57,6 +57,9 @@ struct SimBackend::Impl {
   int gyro_adr = 0;
   int camera_ids[3]{};                // left eye, right eye, scene
   double neck_lo[3]{}, neck_hi[3]{};  // MuJoCo joint ranges, rad
+  // The servos add the joint damping torque at the commanded velocity (the model's numeric
+  // servo_damping_feedforward; models/mjcf_builder.h).
+  bool damping_feedforward = false;
 
   HeadMotion motion;
   bool started = false;
@@ -94,6 +97,7 @@ struct SimBackend::Impl {
         const int dof = neck_dof[i];
         feedforward = d->qM[m->dof_Madr[dof]] * qdd + d->qfrc_bias[dof];
         const int act = neck_pos_act[i];
+        if (damping_feedforward) feedforward += m->dof_damping[dof] * qd;
         feedforward = std::clamp(feedforward, m->actuator_forcerange[2 * act],
                                  m->actuator_forcerange[2 * act + 1]);
       }
@@ -121,6 +125,11 @@ struct SimBackend::Impl {
     d->ctrl[tilt_act] = tilt_v;
     d->ctrl[pan_act[0]] = version_v + 0.5 * vergence_v;
     d->ctrl[pan_act[1]] = version_v - 0.5 * vergence_v;
+    if (damping_feedforward) {
+      d->qfrc_applied[tilt_dof] = m->dof_damping[tilt_dof] * d->ctrl[tilt_act];
+      for (int i = 0; i < 2; ++i)
+        d->qfrc_applied[pan_dof[i]] = m->dof_damping[pan_dof[i]] * d->ctrl[pan_act[i]];
+    }
   }
 
   // One physics step. Invariant between steps: position and velocity stages (mj_step1) are
@@ -227,7 +236,24 @@ SimBackend::SimBackend(const SimBackendOptions& options) : impl_(std::make_uniqu
     s.m->cam_fovy[s.camera_ids[1]] = s.o.eye_fovy_deg;
   }
   s.o.eye_fovy_deg = s.m->cam_fovy[s.camera_ids[0]];
+  s.damping_feedforward = model_size("servo_damping_feedforward", 0) == 1;
   start(HeadMotion{});
+  // Velocity servos are integrated explicitly: kv x dt must stay below twice the joint's inertia
+  // (its diagonal of the joint-space inertia), or the joint oscillates without bound.
+  for (int a = 0; a < s.m->nu; ++a) {
+    const double kv = -s.m->actuator_biasprm[a * mjNBIAS + 2];
+    if (!(kv > 0)) continue;
+    const int dof = s.m->jnt_dofadr[s.m->actuator_trnid[2 * a]];
+    const double inertia = s.d->qM[s.m->dof_Madr[dof]];
+    if (kv * s.m->opt.timestep >= 2.0 * inertia) {
+      throw SimError("sim: " + path + ": actuator " + mj_id2name(s.m, mjOBJ_ACTUATOR, a) +
+                     " has kv " + std::to_string(kv) + " N m s/rad, unstable at a " +
+                     std::to_string(s.m->opt.timestep * 1e3) + " ms step on a joint inertia of " +
+                     std::to_string(inertia) +
+                     " kg m^2. Fix: a smaller physics_dt_s, or rebuild the model with more "
+                     "armature or a smaller servo gain");
+    }
+  }
 }
 
 SimBackend::~SimBackend() {

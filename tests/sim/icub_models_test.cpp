@@ -198,6 +198,14 @@ TEST_F(IcubModels, JointsHaveTheUrdfAxesAnchorsAndLimits) {
       EXPECT_NEAR(d->xanchor[3 * j + k], anchor[k], 1e-7);
     }
   }
+  // The eyes' placeholder inertia (0.01 kg m^2 for a 33 g eye) is replaced: no body of mass m
+  // within 3 cm of its centre of mass has a moment above m (3 cm)^2.
+  for (const char* eye : {"l_eye", "r_eye"}) {
+    const int b = mj_name2id(m, mjOBJ_BODY, eye);
+    ASSERT_GE(b, 0);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_LT(m->body_inertia[3 * b + k], m->body_mass[b] * 0.03 * 0.03) << eye;
+  }
   mj_deleteData(d);
   mj_deleteModel(m);
 }
@@ -346,7 +354,7 @@ TEST_F(IcubModels, BothEyesSeeTheTexturedTarget) {
 TEST_F(IcubModels, EyeServosReachTheCommandedSpeed) {
   SKIP_WITHOUT_ICUB_MODELS();
   // The URDF's joint damping (2 N m s/rad) against a 0.4 N m s/rad velocity servo would leave the
-  // eyes at 17% of the commanded speed; the servos take the damping over.
+  // eyes at 17% of the commanded speed; the servos feed the damping torque forward.
   SimBackend backend{[&] {
     SimBackendOptions o;
     o.model_path = result_.mjcf_path;
@@ -359,7 +367,10 @@ TEST_F(IcubModels, EyeServosReachTheCommandedSpeed) {
   HeadState s;
   for (int i = 0; i < 100; ++i) s = backend.step(command, 0.002);  // 0.2 s
   EXPECT_NEAR(s.eyes_vel_deg_s[1], 40.0, 0.8);
-  EXPECT_NEAR(s.eyes_vel_deg_s[0], -30.0, 0.6);
+  // The tilt also carries the eyes' weight (0.19 kg, 2.5 cm off its axis: ~0.03 N m against
+  // kv + damping = 2.4 N m s/rad, ~0.7 deg/s slower); the cerebellum learns it away like any
+  // plant error.
+  EXPECT_NEAR(s.eyes_vel_deg_s[0], -30.0, 1.5);
   EXPECT_NEAR(s.eyes_deg[1], 40.0 * 0.2, 0.4);
 }
 
