@@ -45,7 +45,7 @@ add_test(NAME live_browser
 set_tests_properties(live_browser PROPERTIES LABELS realtime SKIP_RETURN_CODE 77 TIMEOUT 600)
 
 # The official iCub head (robotology icub-models, found through VORBENCH_ICUB_MODELS; not part of
-# the project): model build --urdf, both eyes' snapshots, a 20-trial h150 run with --backend sim
+# the project): model build --urdf, both eyes' snapshots, a 40-trial h150 run with --backend sim
 # --model whose MAE falls. Skipped (exit 77) when the variable is not set.
 if(TARGET vorbench_sim AND TARGET vorbench_models)
 add_test(NAME icub_models_run

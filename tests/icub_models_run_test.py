@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The official iCub head end to end: `vorbench model build --urdf` on icub-models'
-iCubGazeboV2_10, `vorbench snapshot --model` of both eyes, and a short h150 run with
+iCubGazeboV2_10, `vorbench snapshot --model` of both eyes, and a 40-trial h150 run with
 `--backend sim --model` whose MAE falls.
 
 usage: icub_models_run_test.py VORBENCH SCRATCH_DIR
@@ -95,7 +95,7 @@ def main():
         print(f"{eye}: {size[0]}x{size[1]}, grey std {std:.1f}")
 
     run_dir = os.path.join(scratch, "h150")
-    out = run([vorbench, "run", "h150", "--backend", "sim", "--model", mjcf, "--trials", "20",
+    out = run([vorbench, "run", "h150", "--backend", "sim", "--model", mjcf, "--trials", "40",
                "--no-plots", "--out", run_dir])
     print(out.strip())
     config = open(os.path.join(run_dir, "config.yaml")).read()
@@ -104,9 +104,9 @@ def main():
     with open(os.path.join(run_dir, "trials.csv")) as f:
         mae = [float(r["mae_deg_s"]) for r in csv.DictReader(f)]
     first, last = mae[0], sum(mae[-5:]) / 5
-    print(f"MAE trial 1 {first:.2f} deg/s, trials 16-20 {last:.2f} deg/s")
+    print(f"MAE trial 1 {first:.2f} deg/s, trials 36-40 {last:.2f} deg/s")
     # Untrained, the eyes hold still: the slip is the head's own speed (h150: ~95 deg/s).
-    if not (80 < first < 110) or not last < 0.8 * first:
+    if not (80 < first < 110) or not last < 0.7 * first:
         sys.exit(f"FAIL: the MAE does not fall on the official head: {first:.2f} -> {last:.2f}")
     shutil.rmtree(scratch, ignore_errors=True)
     print("OK")
