@@ -56,9 +56,9 @@ const vorbench::app::CommandRegistration kModel{
       build->add_option("--imu-sensor", args->options.imu_sensor,
                         "Gazebo IMU sensor on --imu-link that places the IMU (default: the first)");
       build
-          ->add_option("--servo-damping-feedforward", args->options.servo_damping_feedforward,
+          ->add_option("--servo-feedforward", args->options.servo_feedforward,
                        "The head servos add the URDF joint damping torque at the commanded "
-                       "velocity (auto: for icub-models URDFs)")
+                       "velocity, the eye servos also gravity (auto: for icub-models URDFs)")
           ->check(CLI::IsMember({"auto", "on", "off"}))
           ->capture_default_str();
       build

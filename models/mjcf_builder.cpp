@@ -336,7 +336,7 @@ class Builder {
   CameraSpec cameras_[2];               // left, right
   int eye_width_px_ = 320, eye_height_px_ = 240;
   Eigen::Vector3d imu_pos_in_link_ = Eigen::Vector3d::Zero();
-  bool damping_feedforward_ = false;
+  bool servo_feedforward_ = false;
   std::vector<GazeboSensor> sensors_;
   Eigen::Quaterniond imu_quat_in_link_ = Eigen::Quaterniond::Identity();
   std::map<std::string, int> geom_count_;
@@ -755,13 +755,13 @@ ModelBuildResult Builder::build() {
   result_.report.push_back("conventions: " + result_.conventions);
   result_.report.push_back(mapping);
   require_link(o_.imu_link, "the IMU link");
-  if (o_.servo_damping_feedforward != "auto" && o_.servo_damping_feedforward != "on" &&
-      o_.servo_damping_feedforward != "off") {
-    throw ModelError("models: servo_damping_feedforward '" + o_.servo_damping_feedforward +
-                     "' is not one of auto, on, off. Fix: --servo-damping-feedforward auto|on|off");
+  if (o_.servo_feedforward != "auto" && o_.servo_feedforward != "on" &&
+      o_.servo_feedforward != "off") {
+    throw ModelError("models: servo_feedforward '" + o_.servo_feedforward +
+                     "' is not one of auto, on, off. Fix: --servo-feedforward auto|on|off");
   }
-  damping_feedforward_ = o_.servo_damping_feedforward == "on" ||
-                    (o_.servo_damping_feedforward == "auto" && result_.conventions == "icub-models");
+  servo_feedforward_ = o_.servo_feedforward == "on" ||
+                    (o_.servo_feedforward == "auto" && result_.conventions == "icub-models");
   sensors_ = read_gazebo_sensors(o_.urdf_path);
   choose_cameras();
   choose_imu();
@@ -797,8 +797,8 @@ ModelBuildResult Builder::build() {
       result_.report.push_back("dropped: " + std::to_string(dropped_links) +
                                " links moved by " + dropped_joints);
     }
-    if (damping_feedforward_) {
-      std::string d = "servos feed the joint damping forward (N m s/rad):";
+    if (servo_feedforward_) {
+      std::string d = "servos feed forward the joint damping (N m s/rad) and, on the eyes, gravity:";
       for (int i = 0; i < 6; ++i) {
         d += std::string(i ? "," : "") + " " + kCanonicalJoints[i] + " " +
              num(joint_damping(model_->getJoint(urdf_names_[i])));
@@ -892,7 +892,7 @@ ModelBuildResult Builder::build() {
   x += "  <custom>\n";
   x += "    <numeric name=\"eye_width_px\" data=\"" + std::to_string(eye_width_px_) + "\"/>\n";
   x += "    <numeric name=\"eye_height_px\" data=\"" + std::to_string(eye_height_px_) + "\"/>\n";
-  if (damping_feedforward_) x += "    <numeric name=\"servo_damping_feedforward\" data=\"1\"/>\n";
+  if (servo_feedforward_) x += "    <numeric name=\"servo_feedforward\" data=\"1\"/>\n";
   x += "  </custom>\n";
   x += "  <statistic extent=\"2\" center=\"" + vec3(head_at_zero) + "\"/>\n";
   x += "  <asset>\n";

@@ -15,7 +15,8 @@
 //              y = neck roll axis, z = neck yaw axis at the zero pose, iCub joint signs)
 //   geom groups 1 head and neck, 2 eyes (hidden from the eye cameras), 3 scene
 //   custom     numerics eye_width_px, eye_height_px: the eye cameras' resolution;
-//              servo_damping_feedforward 1 when the servos feed the joint damping forward
+//              servo_feedforward 1 when the servos feed damping (and on the eyes, gravity)
+//              forward
 #pragma once
 
 #include <cstdint>
@@ -61,12 +62,14 @@ struct ModelBuildOptions {
   // neck's (x pitch, y roll, z yaw): a gyro's mounting only rotates what it reads.
   std::string imu_link = "head";
   std::string imu_sensor;
-  // The neck and eye servos add the joint's damping torque at the commanded velocity (the
-  // simulation reads the MJCF numeric servo_damping_feedforward), as the integral action of the
-  // robot's velocity PIDs would; without it a damping d leaves a velocity servo kv at
-  // kv / (kv + d) of the commanded speed. "auto": on for icub-models URDFs (every joint damping
-  // 2 N m s/rad, a Gazebo setting that Gazebo's own PIDs override), off otherwise; "on", "off".
-  std::string servo_damping_feedforward = "auto";
+  // The servos' feedforward (the simulation reads the MJCF numeric servo_feedforward): the neck
+  // and eye servos add the joint's damping torque at the commanded velocity, the eye servos also
+  // the gravity and Coriolis torques on their joints, as the integral action of the robot's PIDs
+  // would. Without it a damping d leaves a velocity servo kv at kv / (kv + d) of the commanded
+  // speed, and the eyes' weight slows the tilt. "auto": on for icub-models URDFs (every joint
+  // damping 2 N m s/rad, a Gazebo setting that Gazebo's own PIDs override; the eyes 2.5 cm off
+  // the tilt axis), off otherwise; "on", "off".
+  std::string servo_feedforward = "auto";
 
   // Servos. Armature is the motor's reflected inertia (rotor inertia x gear ratio^2); the eye
   // velocity servo's time constant is about armature / kv (2.5 ms). Explicit integration of the

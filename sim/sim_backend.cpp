@@ -57,9 +57,9 @@ struct SimBackend::Impl {
   int gyro_adr = 0;
   int camera_ids[3]{};                // left eye, right eye, scene
   double neck_lo[3]{}, neck_hi[3]{};  // MuJoCo joint ranges, rad
-  // The servos add the joint damping torque at the commanded velocity (the model's numeric
-  // servo_damping_feedforward; models/mjcf_builder.h).
-  bool damping_feedforward = false;
+  // The servos add the joint damping torque at the commanded velocity, the eye servos also the
+  // gravity and Coriolis torques (the model's numeric servo_feedforward; models/mjcf_builder.h).
+  bool servo_feedforward = false;
 
   HeadMotion motion;
   bool started = false;
@@ -97,7 +97,7 @@ struct SimBackend::Impl {
         const int dof = neck_dof[i];
         feedforward = d->qM[m->dof_Madr[dof]] * qdd + d->qfrc_bias[dof];
         const int act = neck_pos_act[i];
-        if (damping_feedforward) feedforward += m->dof_damping[dof] * qd;
+        if (servo_feedforward) feedforward += m->dof_damping[dof] * qd;
         feedforward = std::clamp(feedforward, m->actuator_forcerange[2 * act],
                                  m->actuator_forcerange[2 * act + 1]);
       }
@@ -125,10 +125,14 @@ struct SimBackend::Impl {
     d->ctrl[tilt_act] = tilt_v;
     d->ctrl[pan_act[0]] = version_v + 0.5 * vergence_v;
     d->ctrl[pan_act[1]] = version_v - 0.5 * vergence_v;
-    if (damping_feedforward) {
-      d->qfrc_applied[tilt_dof] = m->dof_damping[tilt_dof] * d->ctrl[tilt_act];
-      for (int i = 0; i < 2; ++i)
-        d->qfrc_applied[pan_dof[i]] = m->dof_damping[pan_dof[i]] * d->ctrl[pan_act[i]];
+    if (servo_feedforward) {
+      const int dofs[3] = {tilt_dof, pan_dof[0], pan_dof[1]};
+      const int acts[3] = {tilt_act, pan_act[0], pan_act[1]};
+      for (int i = 0; i < 3; ++i) {
+        const double torque = m->dof_damping[dofs[i]] * d->ctrl[acts[i]] + d->qfrc_bias[dofs[i]];
+        d->qfrc_applied[dofs[i]] = std::clamp(torque, m->actuator_forcerange[2 * acts[i]],
+                                              m->actuator_forcerange[2 * acts[i] + 1]);
+      }
     }
   }
 
@@ -236,7 +240,7 @@ SimBackend::SimBackend(const SimBackendOptions& options) : impl_(std::make_uniqu
     s.m->cam_fovy[s.camera_ids[1]] = s.o.eye_fovy_deg;
   }
   s.o.eye_fovy_deg = s.m->cam_fovy[s.camera_ids[0]];
-  s.damping_feedforward = model_size("servo_damping_feedforward", 0) == 1;
+  s.servo_feedforward = model_size("servo_feedforward", 0) == 1;
   start(HeadMotion{});
   // Velocity servos are integrated explicitly: kv x dt must stay below twice the joint's inertia
   // (its diagonal of the joint-space inertia), or the joint oscillates without bound.

@@ -355,6 +355,8 @@ TEST_F(IcubModels, EyeServosReachTheCommandedSpeed) {
   SKIP_WITHOUT_ICUB_MODELS();
   // The URDF's joint damping (2 N m s/rad) against a 0.4 N m s/rad velocity servo would leave the
   // eyes at 17% of the commanded speed; the servos feed the damping torque forward.
+  // Analytic: with the feedforward the joint settles at the commanded speed within a few servo
+  // time constants (inertia / (kv + damping), well under 1 ms).
   SimBackend backend{[&] {
     SimBackendOptions o;
     o.model_path = result_.mjcf_path;
@@ -366,12 +368,28 @@ TEST_F(IcubModels, EyeServosReachTheCommandedSpeed) {
   command.tilt_deg_s = -30.0;
   HeadState s;
   for (int i = 0; i < 100; ++i) s = backend.step(command, 0.002);  // 0.2 s
-  EXPECT_NEAR(s.eyes_vel_deg_s[1], 40.0, 0.8);
+  EXPECT_NEAR(s.eyes_vel_deg_s[1], 40.0, 0.3);
   // The tilt also carries the eyes' weight (0.19 kg, 2.5 cm off its axis: ~0.03 N m against
-  // kv + damping = 2.4 N m s/rad, ~0.7 deg/s slower); the cerebellum learns it away like any
-  // plant error.
-  EXPECT_NEAR(s.eyes_vel_deg_s[0], -30.0, 1.5);
+  // kv + damping = 2.4 N m s/rad, ~0.7 deg/s slower without the servo's gravity feedforward).
+  EXPECT_NEAR(s.eyes_vel_deg_s[0], -30.0, 0.3);
   EXPECT_NEAR(s.eyes_deg[1], 40.0 * 0.2, 0.4);
+
+  // Without the feedforward the damping takes its analytic share: kv / (kv + d) of the speed.
+  models::ModelBuildOptions options;
+  options.urdf_path = icub_urdf();
+  options.out_dir = out_ + "_no_feedforward";
+  options.servo_feedforward = "off";
+  const auto plain = models::build_mjcf(options);
+  SimBackend without{[&] {
+    SimBackendOptions o;
+    o.model_path = plain.mjcf_path;
+    return o;
+  }()};
+  without.start(HeadMotion{});
+  for (int i = 0; i < 100; ++i) s = without.step(command, 0.002);
+  const double kv = options.eye_kv_nm_s_per_rad, damping = 2.0;  // the URDF's
+  EXPECT_NEAR(s.eyes_vel_deg_s[1], 40.0 * kv / (kv + damping), 0.3);
+  fs::remove_all(options.out_dir);
 }
 
 }  // namespace
