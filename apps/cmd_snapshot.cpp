@@ -53,7 +53,8 @@ const vorbench::app::CommandRegistration kSnapshot{
           ->capture_default_str();
       cmd->add_option("--width", args->options.eye_width_px, "Eye image width, px (0: the model's)")
           ->capture_default_str();
-      cmd->add_option("--height", args->options.eye_height_px, "Eye image height, px (0: the model's)")
+      cmd->add_option("--height", args->options.eye_height_px,
+                      "Eye image height, px (0: the model's)")
           ->capture_default_str();
       cmd->callback([args] {
         const auto joints = parse_joints(args->joints);

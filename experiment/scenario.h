@@ -76,11 +76,11 @@ struct Scenario {
   double frequency_hz = 1.0;
   int trials = 1;
   std::uint64_t seed = 0;
-  std::string backend = "kinematic";        // a name of experiment/backend_registry.h
-  std::string backend_file;                 // where backend was set (the file or "--set")
-  int backend_line = 0;                     // and its line (0: none)
-  std::string file;                         // the file it was loaded from
-  std::string load_state;                   // a state file or run directory to continue from
+  std::string backend = "kinematic";  // a name of experiment/backend_registry.h
+  std::string backend_file;           // where backend was set (the file or "--set")
+  int backend_line = 0;               // and its line (0: none)
+  std::string file;                   // the file it was loaded from
+  std::string load_state;             // a state file or run directory to continue from
   // The sim backend's head (an MJCF of `vorbench model build`); empty: the build's own model.
   std::string model;
   std::string model_file;  // where model was set (the file or the option)

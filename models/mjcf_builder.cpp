@@ -319,8 +319,8 @@ class Builder {
   void choose_cameras();
   void choose_imu();
   double joint_damping(const urdf::JointConstSharedPtr& joint) const;
-  void check_inertia(const urdf::LinkConstSharedPtr& link, const Eigen::Vector3d& com,
-                     double mass, Eigen::Matrix3d* inertia);
+  void check_inertia(const urdf::LinkConstSharedPtr& link, const Eigen::Vector3d& com, double mass,
+                     Eigen::Matrix3d* inertia);
   void write_body(const urdf::LinkConstSharedPtr& link, int depth, std::string* xml);
   std::string mesh_for(const urdf::Mesh& mesh, const std::string& element);
 
@@ -349,8 +349,7 @@ urdf::JointConstSharedPtr Builder::require_joint(const std::string& name, const 
     result_.conventions = "icub-models";
   }
   if (!joint) {
-    throw ModelError("models: " + where("joint '" + name + "'") +
-                     " not found" +
+    throw ModelError("models: " + where("joint '" + name + "'") + " not found" +
                      (o_.auto_joint_names ? " (nor '" + name + "_joint')" : std::string()) +
                      "; the builder needs it as " + role +
                      ". Fix: give the URDF's joint names with --joints "
@@ -478,21 +477,19 @@ void Builder::choose_cameras() {
     cameras_[i].in_link = c.pose;
     cameras_[i].in_link.linear() = c.pose.linear() * gazebo_to_mujoco;
     // Square pixels: tan(fovy / 2) = tan(hfov / 2) x height / width.
-    cameras_[i].fovy_deg = 2.0 * std::atan(std::tan(0.5 * c.horizontal_fov_rad) * c.height_px /
-                                           c.width_px) *
-                           180.0 / std::numbers::pi;
+    cameras_[i].fovy_deg =
+        2.0 * std::atan(std::tan(0.5 * c.horizontal_fov_rad) * c.height_px / c.width_px) * 180.0 /
+        std::numbers::pi;
     result_.report.push_back(std::string(side[i]) + "_eye: sensor '" + c.name + "' on link " +
-                             c.link + " (" + o_.urdf_path + ":" + std::to_string(c.line) +
-                             "), " + std::to_string(c.width_px) + "x" +
-                             std::to_string(c.height_px) + ", horizontal fov " +
-                             num(c.horizontal_fov_rad) + " rad = fovy " +
+                             c.link + " (" + o_.urdf_path + ":" + std::to_string(c.line) + "), " +
+                             std::to_string(c.width_px) + "x" + std::to_string(c.height_px) +
+                             ", horizontal fov " + num(c.horizontal_fov_rad) + " rad = fovy " +
                              num(cameras_[i].fovy_deg) + " deg");
   }
   if (chosen[0]->width_px != chosen[1]->width_px || chosen[0]->height_px != chosen[1]->height_px ||
       chosen[0]->horizontal_fov_rad != chosen[1]->horizontal_fov_rad) {
     throw ModelError("models: " + o_.urdf_path + ":" + std::to_string(chosen[1]->line) +
-                     ": the eye camera sensors '" + chosen[0]->name + "' and '" +
-                     chosen[1]->name +
+                     ": the eye camera sensors '" + chosen[0]->name + "' and '" + chosen[1]->name +
                      "' differ in image size or field of view; the simulation renders both eyes "
                      "alike. Fix: give them the same <image> and <horizontal_fov>");
   }
@@ -591,19 +588,17 @@ void Builder::check_inertia(const urdf::LinkConstSharedPtr& link, const Eigen::V
   std::string how;
   if (std::fabs(volume) > 1e-12 && std::isfinite(volume)) {
     if (volume < 0) volume = -volume, first = -first, second = -second;  // inward normals
-    const Eigen::Matrix3d about_com = second - first * com.transpose() - com * first.transpose() +
-                                      volume * com * com.transpose();
-    replaced = mass / volume *
-               (about_com.trace() * Eigen::Matrix3d::Identity() - about_com);
+    const Eigen::Matrix3d about_com =
+        second - first * com.transpose() - com * first.transpose() + volume * com * com.transpose();
+    replaced = mass / volume * (about_com.trace() * Eigen::Matrix3d::Identity() - about_com);
     how = "its meshes as a uniform solid";
   } else {  // no volume (an open surface): a uniform ball of its extent
     replaced = 0.4 * mass * r2 * Eigen::Matrix3d::Identity();
     how = "a uniform ball of its meshes' extent";
   }
   result_.report.push_back("inertia of link " + link->name + " from " + how + ": the URDF's " +
-                           num(largest) + " kg m^2 exceeds mass x extent^2 = " +
-                           num(mass * r2) + " kg m^2; now diagonal " +
-                           vec3(replaced.diagonal()));
+                           num(largest) + " kg m^2 exceeds mass x extent^2 = " + num(mass * r2) +
+                           " kg m^2; now diagonal " + vec3(replaced.diagonal()));
   *inertia = replaced;
 }
 
@@ -741,7 +736,8 @@ ModelBuildResult Builder::build() {
   for (int i = 0; i < 3; ++i) eyes.push_back(require_joint(o_.eye_joints[i], eye_roles[i]));
   std::string mapping = "joints (MJCF <- URDF):";
   for (int i = 0; i < 6; ++i) {
-    const auto& j = i < 3 ? neck[static_cast<std::size_t>(i)] : eyes[static_cast<std::size_t>(i - 3)];
+    const auto& j =
+        i < 3 ? neck[static_cast<std::size_t>(i)] : eyes[static_cast<std::size_t>(i - 3)];
     if (canonical_.count(j->name)) {
       throw ModelError("models: " + where("joint '" + j->name + "'") +
                        " is named for two of the head's joints. Fix: give six different names");
@@ -761,7 +757,7 @@ ModelBuildResult Builder::build() {
                      "' is not one of auto, on, off. Fix: --servo-feedforward auto|on|off");
   }
   servo_feedforward_ = o_.servo_feedforward == "on" ||
-                    (o_.servo_feedforward == "auto" && result_.conventions == "icub-models");
+                       (o_.servo_feedforward == "auto" && result_.conventions == "icub-models");
   sensors_ = read_gazebo_sensors(o_.urdf_path);
   choose_cameras();
   choose_imu();
@@ -794,11 +790,12 @@ ModelBuildResult Builder::build() {
     walk(model_->getRoot());
     if (!welded.empty()) result_.report.push_back("welded (not moved): " + welded);
     if (!dropped_joints.empty()) {
-      result_.report.push_back("dropped: " + std::to_string(dropped_links) +
-                               " links moved by " + dropped_joints);
+      result_.report.push_back("dropped: " + std::to_string(dropped_links) + " links moved by " +
+                               dropped_joints);
     }
     if (servo_feedforward_) {
-      std::string d = "servos feed forward the joint damping (N m s/rad) and, on the eyes, gravity:";
+      std::string d =
+          "servos feed forward the joint damping (N m s/rad) and, on the eyes, gravity:";
       for (int i = 0; i < 6; ++i) {
         d += std::string(i ? "," : "") + " " + kCanonicalJoints[i] + " " +
              num(joint_damping(model_->getJoint(urdf_names_[i])));
@@ -1000,17 +997,16 @@ ModelBuildResult Builder::build() {
          num(j->limits->lower) + " " + num(j->limits->upper) +
          "\" forcelimited=\"true\" forcerange=\"" + num(-effort) + " " + num(effort) + "\"/>\n";
     x += "    <velocity name=\"" + mjcf(j) + "_velocity\" joint=\"" + mjcf(j) + "\" kv=\"" +
-         num(kv) + "\" ctrllimited=\"true\" ctrlrange=\"" + num(-vmax) + " " +
-         num(vmax) + "\" forcelimited=\"true\" forcerange=\"" + num(-effort) + " " + num(effort) +
-         "\"/>\n";
+         num(kv) + "\" ctrllimited=\"true\" ctrlrange=\"" + num(-vmax) + " " + num(vmax) +
+         "\" forcelimited=\"true\" forcerange=\"" + num(-effort) + " " + num(effort) + "\"/>\n";
   }
   for (const auto& j : eyes) {
     const double kv = o_.eye_kv_nm_s_per_rad;
     const double effort = j->limits->effort > 0 ? j->limits->effort : 1.5;
     x += "    <velocity name=\"" + mjcf(j) + "_velocity\" joint=\"" + mjcf(j) + "\" kv=\"" +
-         num(kv) + "\" ctrllimited=\"true\" ctrlrange=\"" +
-         num(-j->limits->velocity) + " " + num(j->limits->velocity) +
-         "\" forcelimited=\"true\" forcerange=\"" + num(-effort) + " " + num(effort) + "\"/>\n";
+         num(kv) + "\" ctrllimited=\"true\" ctrlrange=\"" + num(-j->limits->velocity) + " " +
+         num(j->limits->velocity) + "\" forcelimited=\"true\" forcerange=\"" + num(-effort) + " " +
+         num(effort) + "\"/>\n";
   }
   x += "  </actuator>\n";
   x += "  <sensor>\n";

@@ -177,8 +177,8 @@ SimBackend::SimBackend(const SimBackendOptions& options) : impl_(std::make_uniqu
     throw SimError("sim: physics_dt_s " + std::to_string(s.o.physics_dt_s) +
                    " is outside (0, 0.004] s (the servos are integrated explicitly)");
   }
-  if (!(s.o.fps > 0) || s.o.eye_width_px < 0 || s.o.eye_height_px < 0 ||
-      s.o.scene_width_px <= 0 || s.o.scene_height_px <= 0 ||
+  if (!(s.o.fps > 0) || s.o.eye_width_px < 0 || s.o.eye_height_px < 0 || s.o.scene_width_px <= 0 ||
+      s.o.scene_height_px <= 0 ||
       !(s.o.eye_fovy_deg == 0 || (s.o.eye_fovy_deg > 1 && s.o.eye_fovy_deg < 170))) {
     throw SimError(
         "sim: fps, scene image sizes must be positive, eye image sizes 0 (the model's) or "

@@ -32,13 +32,12 @@ constexpr double kPi = 3.14159265358979323846;
 std::string icub_urdf() {
   const char* root = std::getenv("VORBENCH_ICUB_MODELS");
   if (!root || !*root) return "";
-  return (fs::path(root) / "iCub_creo2urdf" / "robots" / "iCubGazeboV2_10" / "model.urdf")
-      .string();
+  return (fs::path(root) / "iCub_creo2urdf" / "robots" / "iCubGazeboV2_10" / "model.urdf").string();
 }
 
-#define SKIP_WITHOUT_ICUB_MODELS()                                                          \
-  if (icub_urdf().empty() || !fs::is_regular_file(icub_urdf()))                             \
-  GTEST_SKIP() << "VORBENCH_ICUB_MODELS is not set to a folder holding "                    \
+#define SKIP_WITHOUT_ICUB_MODELS()                                       \
+  if (icub_urdf().empty() || !fs::is_regular_file(icub_urdf()))          \
+  GTEST_SKIP() << "VORBENCH_ICUB_MODELS is not set to a folder holding " \
                   "iCub_creo2urdf/robots/iCubGazeboV2_10/model.urdf (icub-models); skipped"
 
 std::vector<double> numbers(const char* text) {
@@ -161,8 +160,7 @@ models::ModelBuildResult IcubModels::result_;
 
 // The MJCF root body sits root_height_m above the world origin, unrotated.
 Eigen::Isometry3d root_in_world() {
-  return Eigen::Isometry3d(
-      Eigen::Translation3d(0, 0, models::ModelBuildOptions{}.root_height_m));
+  return Eigen::Isometry3d(Eigen::Translation3d(0, 0, models::ModelBuildOptions{}.root_height_m));
 }
 
 TEST_F(IcubModels, JointsHaveTheUrdfAxesAnchorsAndLimits) {
@@ -180,8 +178,8 @@ TEST_F(IcubModels, JointsHaveTheUrdfAxesAnchorsAndLimits) {
   EXPECT_LT(mj_name2id(m, mjOBJ_BODY, "r_foot"), 0);
   EXPECT_GE(mj_name2id(m, mjOBJ_BODY, "chest"), 0);
   const std::pair<const char*, const char*> names[] = {
-      {"neck_pitch", "neck_pitch"}, {"neck_roll", "neck_roll"},
-      {"neck_yaw", "neck_yaw"},     {"eyes_tilt", "eyes_tilt"},
+      {"neck_pitch", "neck_pitch"},     {"neck_roll", "neck_roll"},
+      {"neck_yaw", "neck_yaw"},         {"eyes_tilt", "eyes_tilt"},
       {"l_eye_pan", "l_eye_pan_joint"}, {"r_eye_pan", "r_eye_pan_joint"}};
   for (const auto& [mjcf, in_urdf] : names) {
     SCOPED_TRACE(mjcf);
