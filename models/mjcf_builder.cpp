@@ -428,7 +428,11 @@ void Builder::choose_cameras() {
     throw ModelError("models: camera source '" + o_.camera_source +
                      "' is not one of auto, link, sensor. Fix: --camera-source auto|link|sensor");
   }
-  const bool use_links = o_.camera_source == "link" || (o_.camera_source == "auto" && links);
+  const bool any_sensor = std::any_of(sensors_.begin(), sensors_.end(),
+                                      [](const GazeboSensor& c) { return c.type == "camera"; });
+  // auto: the links when the URDF has them or no camera sensor at all (a missing link is named).
+  const bool use_links =
+      o_.camera_source == "link" || (o_.camera_source == "auto" && (links || !any_sensor));
   const char* side[2] = {"left", "right"};
   if (use_links) {
     const std::string names[2] = {o_.left_camera_link, o_.right_camera_link};
