@@ -65,6 +65,9 @@ struct SimBackend::Impl {
   double surround_ratio = 0.0;
   double surround_axis[3]{}, surround_anchor[3]{};  // world, at the start pose
   double surround_q0_rad = 0.0;
+  // The servos add the joint damping torque at the commanded velocity, the eye servos also the
+  // gravity and Coriolis torques (the model's numeric servo_feedforward; models/mjcf_builder.h).
+  bool servo_feedforward = false;
 
   HeadMotion motion;
   bool started = false;
@@ -102,6 +105,7 @@ struct SimBackend::Impl {
         const int dof = neck_dof[i];
         feedforward = d->qM[m->dof_Madr[dof]] * qdd + d->qfrc_bias[dof];
         const int act = neck_pos_act[i];
+        if (servo_feedforward) feedforward += m->dof_damping[dof] * qd;
         feedforward = std::clamp(feedforward, m->actuator_forcerange[2 * act],
                                  m->actuator_forcerange[2 * act + 1]);
       }
@@ -129,6 +133,15 @@ struct SimBackend::Impl {
     d->ctrl[tilt_act] = tilt_v;
     d->ctrl[pan_act[0]] = version_v + 0.5 * vergence_v;
     d->ctrl[pan_act[1]] = version_v - 0.5 * vergence_v;
+    if (servo_feedforward) {
+      const int dofs[3] = {tilt_dof, pan_dof[0], pan_dof[1]};
+      const int acts[3] = {tilt_act, pan_act[0], pan_act[1]};
+      for (int i = 0; i < 3; ++i) {
+        const double torque = m->dof_damping[dofs[i]] * d->ctrl[acts[i]] + d->qfrc_bias[dofs[i]];
+        d->qfrc_applied[dofs[i]] = std::clamp(torque, m->actuator_forcerange[2 * acts[i]],
+                                              m->actuator_forcerange[2 * acts[i] + 1]);
+      }
+    }
   }
 
   // One physics step. Invariant between steps: position and velocity stages (mj_step1) are
@@ -188,12 +201,12 @@ SimBackend::SimBackend(const SimBackendOptions& options) : impl_(std::make_uniqu
     throw SimError("sim: physics_dt_s " + std::to_string(s.o.physics_dt_s) +
                    " is outside (0, 0.004] s (the servos are integrated explicitly)");
   }
-  if (!(s.o.fps > 0) || s.o.eye_width_px <= 0 || s.o.eye_height_px <= 0 ||
-      s.o.scene_width_px <= 0 || s.o.scene_height_px <= 0 ||
+  if (!(s.o.fps > 0) || s.o.eye_width_px < 0 || s.o.eye_height_px < 0 || s.o.scene_width_px <= 0 ||
+      s.o.scene_height_px <= 0 ||
       !(s.o.eye_fovy_deg == 0 || (s.o.eye_fovy_deg > 1 && s.o.eye_fovy_deg < 170))) {
     throw SimError(
-        "sim: fps, image sizes must be positive and eye_fovy_deg 0 (the model's) or "
-        "within 1..170");
+        "sim: fps, scene image sizes must be positive, eye image sizes 0 (the model's) or "
+        "positive, and eye_fovy_deg 0 (the model's) or within 1..170");
   }
   if (path.empty() || !std::filesystem::is_regular_file(path)) {
     throw SimError("sim: model file '" + path +
@@ -204,6 +217,19 @@ SimBackend::SimBackend(const SimBackendOptions& options) : impl_(std::make_uniqu
   s.m = mj_loadXML(path.c_str(), nullptr, error, sizeof error);
   if (!s.m) throw SimError("sim: cannot load " + path + ": " + error);
   s.d = mj_makeData(s.m);
+  // The model's eye resolution (a numeric of the model builder's), unless the options give one.
+  auto model_size = [&](const char* name, int fallback) {
+    const int id = mj_name2id(s.m, mjOBJ_NUMERIC, name);
+    if (id < 0 || s.m->numeric_size[id] < 1) return fallback;
+    return static_cast<int>(s.m->numeric_data[s.m->numeric_adr[id]]);
+  };
+  if (s.o.eye_width_px == 0) s.o.eye_width_px = model_size("eye_width_px", 320);
+  if (s.o.eye_height_px == 0) s.o.eye_height_px = model_size("eye_height_px", 240);
+  if (s.o.eye_width_px <= 0 || s.o.eye_height_px <= 0) {
+    throw SimError("sim: " + path + ": the eye image size " + std::to_string(s.o.eye_width_px) +
+                   "x" + std::to_string(s.o.eye_height_px) +
+                   " is not positive (rebuild the model with `vorbench model build`)");
+  }
   s.m->opt.timestep = s.o.physics_dt_s;
 
   for (int i = 0; i < 3; ++i) {
@@ -241,7 +267,24 @@ SimBackend::SimBackend(const SimBackendOptions& options) : impl_(std::make_uniqu
     s.m->cam_fovy[s.camera_ids[1]] = s.o.eye_fovy_deg;
   }
   s.o.eye_fovy_deg = s.m->cam_fovy[s.camera_ids[0]];
+  s.servo_feedforward = model_size("servo_feedforward", 0) == 1;
   start(HeadMotion{});
+  // Velocity servos are integrated explicitly: kv x dt must stay below twice the joint's inertia
+  // (its diagonal of the joint-space inertia), or the joint oscillates without bound.
+  for (int a = 0; a < s.m->nu; ++a) {
+    const double kv = -s.m->actuator_biasprm[a * mjNBIAS + 2];
+    if (!(kv > 0)) continue;
+    const int dof = s.m->jnt_dofadr[s.m->actuator_trnid[2 * a]];
+    const double inertia = s.d->qM[s.m->dof_Madr[dof]];
+    if (kv * s.m->opt.timestep >= 2.0 * inertia) {
+      throw SimError("sim: " + path + ": actuator " + mj_id2name(s.m, mjOBJ_ACTUATOR, a) +
+                     " has kv " + std::to_string(kv) + " N m s/rad, unstable at a " +
+                     std::to_string(s.m->opt.timestep * 1e3) + " ms step on a joint inertia of " +
+                     std::to_string(inertia) +
+                     " kg m^2. Fix: a smaller physics_dt_s, or rebuild the model with more "
+                     "armature or a smaller servo gain");
+    }
+  }
 }
 
 SimBackend::~SimBackend() {
