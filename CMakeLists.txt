@@ -37,6 +37,31 @@ if(VORBENCH_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The Python package (python/) links the module libraries into a shared extension, so they are
+# position-independent when it is built; the program links the very same objects, which keeps
+# the package's runs bitwise those of the command line. -fno-semantic-interposition lets the
+# compiler inline within a library as it does without -fPIC. Sanitizer builds leave the package
+# out: an instrumented extension does not load into an uninstrumented interpreter.
+set(VORBENCH_PYTHON OFF)
+if(NOT VORBENCH_SANITIZE AND EXISTS "${CMAKE_SOURCE_DIR}/python/CMakeLists.txt")
+  # Debian's interpreter, which has numpy and matplotlib (another python3 may come first on PATH).
+  if(NOT Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python 3.8 COMPONENTS Interpreter Development.Module NumPy)
+  if(Python_FOUND)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 2.6 CONFIG)
+  endif()
+  if(Python_FOUND AND pybind11_FOUND)
+    set(VORBENCH_PYTHON ON)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    add_compile_options(-fno-semantic-interposition)
+  else()
+    message(STATUS "vorbench: the Python package is left out (needs pybind11-dev, python3-dev, python3-numpy)")
+  endif()
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(GTest REQUIRED)
 find_package(Threads REQUIRED)
@@ -55,4 +80,7 @@ foreach(module models sim vision robot experiment)
   endif()
 endforeach()
 add_subdirectory(apps)
+if(VORBENCH_PYTHON)
+  add_subdirectory(python)
+endif()
 add_subdirectory(tests)

@@ -3,7 +3,6 @@
 // Backend options read (all optional): sim_model (MJCF path), sim_physics_dt_ms, sim_fps,
 // sim_fovy_deg, sim_eye_width, sim_eye_height.
 #include <iostream>
-#include <stdexcept>
 
 #include "experiment/backend_registry.h"
 #include "apps/command.h"
@@ -13,31 +12,9 @@
 namespace vorbench::app {
 namespace {
 
-double number_option(const vorbench::experiment::BackendOptions& options, const std::string& key,
-                     double fallback) {
-  const auto it = options.find(key);
-  if (it == options.end()) return fallback;
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(it->second, &used);
-    if (used == it->second.size()) return v;
-  } catch (const std::exception&) {
-  }
-  throw std::invalid_argument("backend option " + key + "=\"" + it->second + "\" is not a number");
-}
-
 const vorbench::experiment::BackendRegistration kSimBackend{
     "sim", [](const vorbench::experiment::BackendOptions& o) {
-      vorbench::sim::SimBackendOptions options;
-      if (auto it = o.find("sim_model"); it != o.end()) options.model_path = it->second;
-      options.physics_dt_s = number_option(o, "sim_physics_dt_ms", 1.0) * 1e-3;
-      options.fps = number_option(o, "sim_fps", options.fps);
-      options.eye_fovy_deg = number_option(o, "sim_fovy_deg", options.eye_fovy_deg);
-      options.eye_width_px =
-          static_cast<int>(number_option(o, "sim_eye_width", options.eye_width_px));
-      options.eye_height_px =
-          static_cast<int>(number_option(o, "sim_eye_height", options.eye_height_px));
-      return vorbench::sim::make_sim_backend(options);
+      return vorbench::sim::make_sim_backend(o);
     }};
 
 const vorbench::app::CommandRegistration kSim{

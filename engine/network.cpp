@@ -279,17 +279,24 @@ SpikeCounts Network::advance_to(double t_ms) {
   return counts_;
 }
 
-void Network::write_weight_snapshots(const std::string& pfpc_path,
-                                     const std::string& mfvn_path) const {
+std::vector<float> Network::pfpc_weight_snapshot() const {
   const int n_pf = pfpc_.n_pf(), n_pc = pfpc_.n_pc();
   std::vector<float> pfpc(static_cast<size_t>(n_pf) * n_pc);
   for (int j = 0; j < n_pf; ++j)
     for (int i = 0; i < n_pc; ++i)
       pfpc[static_cast<size_t>(j) * n_pc + i] = static_cast<float>(pfpc_.weight(j, i));
-  write_npy_atomically(pfpc_path, pfpc.data(), n_pf, n_pc);
+  return pfpc;
+}
+
+std::vector<float> Network::mfvn_weight_snapshot() const {
   const std::vector<double> w = mfvn_.weights();
-  std::vector<float> mfvn(w.begin(), w.end());
-  write_npy_atomically(mfvn_path, mfvn.data(), mfvn_.n_mf(), mfvn_.n_vn());
+  return std::vector<float>(w.begin(), w.end());
+}
+
+void Network::write_weight_snapshots(const std::string& pfpc_path,
+                                     const std::string& mfvn_path) const {
+  write_npy_atomically(pfpc_path, pfpc_weight_snapshot().data(), pfpc_.n_pf(), pfpc_.n_pc());
+  write_npy_atomically(mfvn_path, mfvn_weight_snapshot().data(), mfvn_.n_mf(), mfvn_.n_vn());
 }
 
 void Network::state_sections(std::vector<StateSection>* out) {

@@ -150,6 +150,10 @@ class Network {
   // Weight snapshots as .npy files (float32), written atomically: PF-PC as 2000 x 200 (GC x PC),
   // MF-VN as 100 x 200 (MF x VN).
   void write_weight_snapshots(const std::string& pfpc_path, const std::string& mfvn_path) const;
+  // The weights as the snapshot files hold them: float32, row-major, PF-PC GC x PC and MF-VN
+  // MF x VN.
+  std::vector<float> pfpc_weight_snapshot() const;
+  std::vector<float> mfvn_weight_snapshot() const;
 
   // The network's complete dynamic state as named sections (engine/state_io.h writes and reads
   // them): time, inputs and spikes awaiting delivery, every layer, both rules, the input

@@ -154,6 +154,65 @@ std::string signal_name(int signal) {
   return "signal " + std::to_string(signal);
 }
 
+PreparedRun prepare_run(const RunOptions& o) {
+  PreparedRun p;
+  p.config = std::make_unique<ExperimentConfig>();
+  p.registry = std::make_unique<ParamRegistry>(make_registry(p.config.get()));
+  const ParamRegistry& registry = *p.registry;
+  Scenario& sc = p.scenario;
+  sc = load_scenario(o.scenario, o.scenarios_dir, registry);
+  for (const auto& s : o.sets) apply_set(sc, s, registry);
+  if (o.trials) apply_set(sc, "trials=" + std::to_string(*o.trials), registry, "--trials");
+  if (o.seed) apply_set(sc, "seed=" + std::to_string(*o.seed), registry, "--seed");
+  if (!o.backend.empty()) apply_set(sc, "backend=" + o.backend, registry, "--backend");
+  if (!o.load_state.empty()) apply_set(sc, "load_state=" + o.load_state, registry, "--load-state");
+  apply_overrides(sc, registry);
+  p.config->validate();
+  check_backend(sc, backend_names());  // before the run directory is touched
+  // A saved state is read and checked against this run's structure before the run directory
+  // is touched: a refused state leaves nothing behind.
+  if (!sc.load_state.empty()) {
+    if (o.flow_every > 0 || o.video || !o.video_trials.empty() || o.error_source == "flow")
+      throw std::invalid_argument(
+          "--load-state does not go with --flow-every, --video or --error-source flow yet "
+          "(they count trials from 1). Fix: leave those options out of the continued run");
+    sc.load_state = resolve_state_file(sc.load_state);
+    p.state = read_state_file(sc.load_state);
+    check_structure(sc.load_state, p.state->header, structural_parameters(*p.config));
+    const std::string done = p.state->header.note("trials_done");
+    if (done.empty() || done.find_first_not_of("0123456789") != std::string::npos ||
+        done.size() > 9)
+      throw StateFileError(sc.load_state, "records no trial count. Fix: save the state again");
+    p.provenance.loaded_from = sc.load_state;
+    p.provenance.source_run = p.state->header.note("run_dir");
+    p.provenance.first_trial = std::stoi(done) + 1;
+  }
+  return p;
+}
+
+std::vector<std::pair<std::string, std::string>> run_overrides(const PreparedRun& run) {
+  ExperimentConfig defaults;
+  return changed_parameters(*run.registry, make_registry(&defaults));
+}
+
+std::unique_ptr<VorLoop> make_loop(const PreparedRun& run, HeadBackend& backend, bool realtime) {
+  const Scenario& sc = run.scenario;
+  auto loop = std::make_unique<VorLoop>(*run.config, sc.motion(), backend, sc.seed, realtime,
+                                        run.provenance.first_trial - 1 + sc.trials);
+  if (run.state) loop->load_state(sc.load_state, *run.state);
+  return loop;
+}
+
+void add_results(RunSummary* summary, const PreparedRun& run, const VorLoop& loop,
+                 const std::vector<TrialSummary>& rows) {
+  summary->error_full_scale_deg_s = loop.error_full_scale_deg_s();
+  summary->decoder_deg_s_per_spike = loop.decoder_alpha_deg_s_per_spike();
+  summary->first = trial_metrics(rows.front());
+  summary->last = trial_metrics(rows.back());
+  summary->contingency_percent.emplace();  // null unless realtime
+  summary->overrides = run_overrides(run);
+}
+
 RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
   RunResult result;
   std::vector<TrialSummary> rows;  // outside the try: kept when the run fails
@@ -165,42 +224,16 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
   // the sinusoid, whose trials.csv stays as it always was.
   bool motion_columns = false;
   try {
-    ExperimentConfig config;
-    ParamRegistry registry = make_registry(&config);
-    Scenario sc = load_scenario(o.scenario, o.scenarios_dir, registry);
-    for (const auto& s : o.sets) apply_set(sc, s, registry);
-    if (o.trials) apply_set(sc, "trials=" + std::to_string(*o.trials), registry, "--trials");
-    if (o.seed) apply_set(sc, "seed=" + std::to_string(*o.seed), registry, "--seed");
-    if (!o.backend.empty()) apply_set(sc, "backend=" + o.backend, registry, "--backend");
-    if (!o.load_state.empty())
-      apply_set(sc, "load_state=" + o.load_state, registry, "--load-state");
-    apply_overrides(sc, registry);
-    config.validate();
-    check_backend(sc, backend_names());  // before the run directory is touched
+    PreparedRun prepared = prepare_run(o);
+    const ExperimentConfig& config = *prepared.config;
+    const ParamRegistry& registry = *prepared.registry;
+    const Scenario& sc = prepared.scenario;
+    const std::optional<StateFile>& state = prepared.state;
+    StateProvenance& provenance = prepared.provenance;
     motion_columns = sc.motion().kind != MotionKind::kSinusoid;
 #if VORBENCH_WITH_VISION
     if (!o.video_trials.empty()) vision::select_video_trials(sc.trials, o.video_trials);  // throws
 #endif
-    // A saved state is read and checked against this run's structure before the run directory
-    // is touched: a refused state leaves nothing behind.
-    std::optional<StateFile> state;
-    StateProvenance provenance;
-    if (!sc.load_state.empty()) {
-      if (o.flow_every > 0 || o.video || !o.video_trials.empty() || o.error_source == "flow")
-        throw std::invalid_argument(
-            "--load-state does not go with --flow-every, --video or --error-source flow yet "
-            "(they count trials from 1). Fix: leave those options out of the continued run");
-      sc.load_state = resolve_state_file(sc.load_state);
-      state = read_state_file(sc.load_state);
-      check_structure(sc.load_state, state->header, structural_parameters(config));
-      const std::string done = state->header.note("trials_done");
-      if (done.empty() || done.find_first_not_of("0123456789") != std::string::npos ||
-          done.size() > 9)
-        throw StateFileError(sc.load_state, "records no trial count. Fix: save the state again");
-      provenance.loaded_from = sc.load_state;
-      provenance.source_run = state->header.note("run_dir");
-      provenance.first_trial = std::stoi(done) + 1;
-    }
     result.scenario = sc.name;
     const std::string out =
         o.out_dir.empty() ? (fs::path(o.source_dir) / "results" / sc.name).string() : o.out_dir;
@@ -220,9 +253,8 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     backend = make_backend(sc.backend, backend_options);
     const bool realtime = o.realtime || backend->wall_clock();
     summary.realtime = realtime;
-    VorLoop loop(config, sc.motion(), *backend, sc.seed, realtime,
-                 provenance.first_trial - 1 + sc.trials);
-    if (state) loop.load_state(sc.load_state, *state);
+    const std::unique_ptr<VorLoop> made = make_loop(prepared, *backend, realtime);
+    VorLoop& loop = *made;
 #if VORBENCH_WITH_VISION
     vision::RunVisionOptions vo;
     vo.flow_every = o.flow_every;
@@ -293,13 +325,9 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     }
     if (state || o.save_state) summary.state = provenance;
 
-    summary.error_full_scale_deg_s = loop.error_full_scale_deg_s();
-    summary.decoder_deg_s_per_spike = loop.decoder_alpha_deg_s_per_spike();
-    summary.first = trial_metrics(result.first);
-    summary.last = trial_metrics(result.last);
+    add_results(&summary, prepared, loop, rows);
     summary.realtime_factor = result.realtime_factor;
     summary.wall_s = result.wall_s;
-    summary.contingency_percent.emplace();  // null unless realtime
     if (realtime) {
       files->write_realtime(loop.supervisor_log());
       const auto pct = loop.supervisor_log().percent_at_level();
@@ -308,8 +336,6 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     }
     if (slips) summary.slip_flow_deg_s = SlipFlow{result.slip_flow_first, result.slip_flow_last};
     summary.error_source = o.error_source;
-    ExperimentConfig defaults;
-    summary.overrides = changed_parameters(registry, make_registry(&defaults));
     files->finish(summary);
 
     result.ok = true;

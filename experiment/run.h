@@ -13,10 +13,12 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "engine/state_io.h"
 #include "engine/vor_loop.h"
 #include "experiment/backend_registry.h"
 #include "experiment/run_dir.h"
@@ -95,6 +97,33 @@ using ProgressFn = std::function<void(const std::string&, int, int, double)>;
 
 // Runs one scenario and writes its directory. Never throws: failures are in RunResult.
 RunResult run_scenario(const RunOptions& options, const ProgressFn& progress);
+
+// A run's configuration, resolved and checked before anything is written: the scenario with the
+// options' sets, trials, seed, backend and load_state applied (in that order, as `vorbench run`
+// applies them), the parameters validated, the backend's name checked against the registered
+// ones and a saved state read and checked against this run's structure. run_scenario and
+// SteppedRun (experiment/stepped_run.h) start from it. Throws (ScenarioError, ParamError,
+// StateFileError, std::invalid_argument) naming the file, line or key and the fix.
+struct PreparedRun {
+  std::unique_ptr<ExperimentConfig> config;  // on the heap: the registry points into it
+  std::unique_ptr<ParamRegistry> registry;
+  Scenario scenario;
+  std::optional<StateFile> state;  // the state it continues from (load_state), if any
+  StateProvenance provenance;      // where that state came from; first_trial 1 without one
+};
+PreparedRun prepare_run(const RunOptions& options);
+
+// The parameters of a run that differ from the defaults (summary.json's "overrides").
+std::vector<std::pair<std::string, std::string>> run_overrides(const PreparedRun& run);
+
+// The run's loop on `backend`, recording the spikes of its first and its last trial (of the
+// scenario's trials, counted on from a loaded state), the loaded state restored.
+std::unique_ptr<VorLoop> make_loop(const PreparedRun& run, HeadBackend& backend, bool realtime);
+
+// What a finished run adds to its summary: the normalisations of the loop, the first and the last
+// of `rows` (not empty), contingency_percent null (a realtime run fills it) and the overrides.
+void add_results(RunSummary* summary, const PreparedRun& run, const VorLoop& loop,
+                 const std::vector<TrialSummary>& rows);
 
 // The summary a run of `scenario` starts with (what RUNNING says): its head motion and provenance.
 RunSummary scenario_summary(const Scenario& scenario);

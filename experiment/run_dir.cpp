@@ -766,6 +766,42 @@ TrialTrace read_trace(const std::string& path) {
   return t;
 }
 
+std::vector<SpikeEvent> read_spikes(const std::string& path, const NetworkParams& params) {
+  const auto lines = read_lines(path);
+  if (lines[0] != "t_s,population,neuron")
+    throw RunFileError(path, 1, "header is '" + lines[0] + "', expected 't_s,population,neuron'");
+  const int groups = 2 * params.cells_per_group;  // PC, IO and VN: agonist and antagonist
+  const std::pair<Population, int> sizes[] = {{Population::kMf, params.mf.fibres},
+                                              {Population::kGc, params.gc.cells},
+                                              {Population::kPc, groups},
+                                              {Population::kIo, groups},
+                                              {Population::kVn, groups}};
+  std::vector<SpikeEvent> events;
+  events.reserve(lines.size() - 1);
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const int line = static_cast<int>(i) + 1;
+    const auto f = split_csv(lines[i]);
+    if (f.size() != 3)
+      throw RunFileError(path, line,
+                         std::to_string(f.size()) +
+                             " fields, expected 3 (truncated or malformed line '" + lines[i] +
+                             "')");
+    const double t_s = parse_field(f[0], path, line, "t_s", false);
+    const auto* found = std::find_if(std::begin(sizes), std::end(sizes), [&](const auto& p) {
+      return f[1] == population_name(p.first);
+    });
+    if (found == std::end(sizes))
+      throw RunFileError(path, line, "unknown population '" + f[1] + "', expected MF, GC, PC, IO or VN");
+    const double neuron = parse_field(f[2], path, line, "neuron", false);
+    if (neuron < 0 || neuron >= found->second || neuron != std::floor(neuron))
+      throw RunFileError(path, line,
+                         f[1] + " neuron '" + f[2] + "' outside 0.." +
+                             std::to_string(found->second - 1));
+    events.push_back({t_s * 1e3, found->first, static_cast<int>(neuron)});
+  }
+  return events;
+}
+
 WeightMatrix read_npy(const std::string& path) {
   const std::string bytes = read_whole_file(path);
   auto bad = [&](const std::string& why) {

@@ -157,7 +157,9 @@ def plot_last_trial(run, path):
     plt.close(fig)
 
 
-def plot_weights(run, path):
+def weights_figure(run):
+    """PF-PC and MF-VN weight maps at the start and the end, one scale per synapse. Returns the
+    figure."""
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
     rows = (("pfpc", "PF-PC", "GC (parallel fibre)", "PC"), ("mfvn", "MF-VN", "MF", "VN"))
     for r, (synapse, title, pre, post) in enumerate(rows):
@@ -175,6 +177,11 @@ def plot_weights(run, path):
             fig.colorbar(image, ax=ax, label="weight (nS)")
     fig.suptitle(describe(run["summary"]))
     fig.tight_layout()
+    return fig
+
+
+def plot_weights(run, path):
+    fig = weights_figure(run)
     vr.save_figure(fig, path)
     plt.close(fig)
 
@@ -250,7 +257,9 @@ def plot_activity(run, path):
     plt.close(fig)
 
 
-def plot_realtime(run, path):
+def realtime_figure(run):
+    """Speed, ST_net - RT and the contingency level over the wall clock (realtime runs). Returns
+    the figure."""
     rt, summary = run["realtime"], run["summary"]
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
     axes[0].plot(rt["wall_s"], rt["speed"], color="black", lw=1, label="speed")
@@ -279,6 +288,11 @@ def plot_realtime(run, path):
             f"{i}: {vr.significant(p)}%" for i, p in enumerate(summary["contingency_percent"]))
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
+    return fig
+
+
+def plot_realtime(run, path):
+    fig = realtime_figure(run)
     vr.save_figure(fig, path)
     plt.close(fig)
 

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <numbers>
 #include <optional>
+#include <stdexcept>
 
 #include "sim/offscreen_renderer.h"
 
@@ -369,6 +370,35 @@ const SimBackendOptions& SimBackend::options() const { return impl_->o; }
 
 std::unique_ptr<HeadBackend> make_sim_backend(const SimBackendOptions& options) {
   return std::make_unique<SimBackend>(options);
+}
+
+namespace {
+
+double number_option(const std::map<std::string, std::string>& options, const std::string& key,
+                     double fallback) {
+  const auto it = options.find(key);
+  if (it == options.end()) return fallback;
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(it->second, &used);
+    if (used == it->second.size()) return v;
+  } catch (const std::exception&) {
+  }
+  throw std::invalid_argument("backend option " + key + "=\"" + it->second + "\" is not a number");
+}
+
+}  // namespace
+
+std::unique_ptr<HeadBackend> make_sim_backend(const std::map<std::string, std::string>& o) {
+  SimBackendOptions options;
+  if (auto it = o.find("sim_model"); it != o.end()) options.model_path = it->second;
+  options.physics_dt_s = number_option(o, "sim_physics_dt_ms", 1.0) * 1e-3;
+  options.fps = number_option(o, "sim_fps", options.fps);
+  options.eye_fovy_deg = number_option(o, "sim_fovy_deg", options.eye_fovy_deg);
+  options.eye_width_px = static_cast<int>(number_option(o, "sim_eye_width", options.eye_width_px));
+  options.eye_height_px =
+      static_cast<int>(number_option(o, "sim_eye_height", options.eye_height_px));
+  return make_sim_backend(options);
 }
 
 }  // namespace vorbench::sim

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <array>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -105,5 +106,9 @@ class SimBackend final : public HeadBackend {
 };
 
 std::unique_ptr<HeadBackend> make_sim_backend(const SimBackendOptions& options);
+// From a run's backend options by name (all optional): sim_model (MJCF path), sim_physics_dt_ms,
+// sim_fps, sim_fovy_deg, sim_eye_width, sim_eye_height; other names are ignored. Throws
+// std::invalid_argument naming an option that is not a number.
+std::unique_ptr<HeadBackend> make_sim_backend(const std::map<std::string, std::string>& options);
 
 }  // namespace vorbench::sim

@@ -1,0 +1,42 @@
+# python/: the Python package `vorbench` (pybind11): the run directory's readers, the engine's
+# Network, the stepped run (experiment/stepped_run.h) as Experiment, and the figures of
+# results/plot_*.py as functions. Built into build/python/vorbench/ (PYTHONPATH=build/python);
+# python/install.py points Debian's interpreter at it. The root CMakeLists adds this folder when
+# pybind11 and Python's development files with NumPy are found, and not in sanitizer builds.
+pybind11_add_module(vorbench_python_core MODULE vorbench_module.cpp)
+set_target_properties(vorbench_python_core PROPERTIES
+  OUTPUT_NAME _core
+  LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/vorbench")
+target_include_directories(vorbench_python_core PRIVATE "${CMAKE_SOURCE_DIR}")
+set(VORBENCH_PYTHON_BACKENDS "")
+if(TARGET vorbench_sim)
+  list(APPEND VORBENCH_PYTHON_BACKENDS vorbench_sim)
+  target_compile_definitions(vorbench_python_core PRIVATE VORBENCH_WITH_SIM=1)
+endif()
+target_link_libraries(vorbench_python_core PRIVATE vorbench_experiment vorbench_engine
+                      vorbench_common ${VORBENCH_PYTHON_BACKENDS})
+
+# The package's Python files next to the extension, copied at every build; _paths.py tells the
+# package where the source tree is (scenarios/, results/plot_*.py).
+file(GLOB VORBENCH_PYTHON_FILES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/vorbench/*.py")
+set(VORBENCH_PYTHON_COPIES "")
+foreach(file ${VORBENCH_PYTHON_FILES})
+  get_filename_component(name ${file} NAME)
+  set(copy "${CMAKE_CURRENT_BINARY_DIR}/vorbench/${name}")
+  add_custom_command(OUTPUT ${copy} COMMAND ${CMAKE_COMMAND} -E copy ${file} ${copy}
+                     DEPENDS ${file} VERBATIM)
+  list(APPEND VORBENCH_PYTHON_COPIES ${copy})
+endforeach()
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/vorbench/_paths.py.in"
+     "SOURCE_DIR = \"@CMAKE_SOURCE_DIR@\"\n")
+configure_file("${CMAKE_CURRENT_BINARY_DIR}/vorbench/_paths.py.in"
+               "${CMAKE_CURRENT_BINARY_DIR}/vorbench/_paths.py" @ONLY)
+add_custom_target(vorbench_python ALL DEPENDS ${VORBENCH_PYTHON_COPIES} vorbench_python_core)
+
+# The package's tests (unittest, Debian's interpreter): the CLI's bytes from a Python run, every
+# reader on every file the CLI writes, bad files, the interpreter lock released, the examples.
+add_test(NAME python_package
+         COMMAND ${Python_EXECUTABLE} -m unittest discover -v -s ${CMAKE_CURRENT_SOURCE_DIR}/tests
+                 -t ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+set_tests_properties(python_package PROPERTIES LABELS unit TIMEOUT 900
+  ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};VORBENCH_PROGRAM=$<TARGET_FILE:vorbench>;VORBENCH_TEST_DIR=${CMAKE_BINARY_DIR}/test_artefacts/python")
