@@ -766,7 +766,7 @@ TrialTrace read_trace(const std::string& path) {
   return t;
 }
 
-std::vector<SpikeEvent> read_spikes(const std::string& path, const NetworkParams& params) {
+std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& params) {
   const auto lines = read_lines(path);
   if (lines[0] != "t_s,population,neuron")
     throw RunFileError(path, 1, "header is '" + lines[0] + "', expected 't_s,population,neuron'");
@@ -776,7 +776,7 @@ std::vector<SpikeEvent> read_spikes(const std::string& path, const NetworkParams
                                               {Population::kPc, groups},
                                               {Population::kIo, groups},
                                               {Population::kVn, groups}};
-  std::vector<SpikeEvent> events;
+  std::vector<SpikeRow> events;
   events.reserve(lines.size() - 1);
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const int line = static_cast<int>(i) + 1;
@@ -797,7 +797,7 @@ std::vector<SpikeEvent> read_spikes(const std::string& path, const NetworkParams
       throw RunFileError(path, line,
                          f[1] + " neuron '" + f[2] + "' outside 0.." +
                              std::to_string(found->second - 1));
-    events.push_back({t_s * 1e3, found->first, static_cast<int>(neuron)});
+    events.push_back({t_s, found->first, static_cast<int>(neuron)});
   }
   return events;
 }

@@ -191,7 +191,12 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
 TrialTrace read_trace(const std::string& path);
 // spikes_first.csv, spikes_last.csv: t_s,population,neuron; populations by population_name
 // (engine/network.h), neurons within the population's size for the network of `params`.
-std::vector<SpikeEvent> read_spikes(const std::string& path, const NetworkParams& params = {});
+struct SpikeRow {
+  double t_s;  // as the file says (not through milliseconds)
+  Population population;
+  int neuron;
+};
+std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& params = {});
 // A float32 or float64 2-D .npy (little-endian, C order) as float32.
 WeightMatrix read_npy(const std::string& path);
 // The summary of the run directory DIR: summary.json, or while RUNNING is there and summary.json

@@ -11,6 +11,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "common/param_registry.h"
@@ -80,12 +81,16 @@ py::dict trace_dict(TrialTrace t) {
 }
 
 // Spikes as columns: t_s (float), population (str objects, as the CSV names them), neuron (int).
-py::dict spikes_dict(const std::vector<SpikeEvent>& events) {
+template <typename Event>
+py::dict spikes_dict(const std::vector<Event>& events) {
   std::vector<double> t_s;
   std::vector<std::int32_t> neuron;
   py::list population;
-  for (const SpikeEvent& e : events) {
-    t_s.push_back(e.t_ms * 1e-3);
+  for (const Event& e : events) {
+    if constexpr (std::is_same_v<Event, SpikeEvent>)
+      t_s.push_back(e.t_ms * 1e-3);  // as spikes_*.csv writes it
+    else
+      t_s.push_back(e.t_s);
     population.append(population_name(e.population));
     neuron.push_back(e.neuron);
   }
