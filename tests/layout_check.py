@@ -25,6 +25,9 @@ ALLOWED = {
     "robot": {ENGINE_INTERFACE, "common"},
     "experiment": {"engine", "common", "vision", "robot"},
     "apps": {"common", "engine", "models", "sim", "vision", "robot", "experiment"},
+    # The Python package's extension: the readers, the engine and the loop; the sim backend's
+    # factory to register it, as apps/ does.
+    "python": {"experiment", "engine", "common", "sim/sim_backend.h"},
 }
 MODULES = set(ALLOWED)
 

@@ -21,7 +21,13 @@ parser.add_argument("--out", help="where the figure goes (default BATCH/mae_curv
 args = parser.parse_args()
 
 batch = vorbench.Batch(args.batch)
-print(batch.table())  # one row per scenario: MAE first and last, ratio, gain, phase, CF
+table = batch.table()  # one row per scenario (a pandas DataFrame when pandas is there)
+print("scenario  trials  MAE first -> last (deg/s)  ratio  gain last  phase last (deg)")
+for i in range(len(table["scenario"])):
+    print(f"{table['scenario'][i]:8s}  {table['trials'][i]:6d}  "
+          f"{table['mae_first_deg_s'][i]:9.2f} -> {table['mae_last_deg_s'][i]:6.2f}      "
+          f"{table['mae_ratio'][i]:5.3f}  {table['gain_last'][i]:9.3f}  "
+          f"{table['phase_last_deg'][i]:16.1f}")
 
 fig, ax = plt.subplots(figsize=(8, 4.5))
 for run in batch:
