@@ -4,8 +4,8 @@
 // sim_fovy_deg, sim_eye_width, sim_eye_height.
 #include <iostream>
 
-#include "experiment/backend_registry.h"
 #include "apps/command.h"
+#include "experiment/backend_registry.h"
 #include "sim/sim_backend.h"
 #include "sim/sim_benchmark.h"
 

@@ -791,12 +791,13 @@ std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& 
       return f[1] == population_name(p.first);
     });
     if (found == std::end(sizes))
-      throw RunFileError(path, line, "unknown population '" + f[1] + "', expected MF, GC, PC, IO or VN");
+      throw RunFileError(path, line,
+                         "unknown population '" + f[1] + "', expected MF, GC, PC, IO or VN");
     const double neuron = parse_field(f[2], path, line, "neuron", false);
     if (neuron < 0 || neuron >= found->second || neuron != std::floor(neuron))
-      throw RunFileError(path, line,
-                         f[1] + " neuron '" + f[2] + "' outside 0.." +
-                             std::to_string(found->second - 1));
+      throw RunFileError(
+          path, line,
+          f[1] + " neuron '" + f[2] + "' outside 0.." + std::to_string(found->second - 1));
     events.push_back({t_s, found->first, static_cast<int>(neuron)});
   }
   return events;

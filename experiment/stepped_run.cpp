@@ -78,8 +78,8 @@ void SteppedRun::write(const std::string& dir, bool force, bool save_state) {
   double wall_s = 0;
   for (const TrialSummary& r : rows_) wall_s += r.wall_s;
   summary.wall_s = wall_s;
-  summary.realtime_factor = sc.trials * loop_->steps_per_trial() *
-                            prepared_.config->loop.step_ms * 1e-3 / std::max(wall_s, 1e-9);
+  summary.realtime_factor = sc.trials * loop_->steps_per_trial() * prepared_.config->loop.step_ms *
+                            1e-3 / std::max(wall_s, 1e-9);
   summary.error_source = "encoder";
   files.finish(summary);
 }

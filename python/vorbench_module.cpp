@@ -362,15 +362,15 @@ PYBIND11_MODULE(_core, m) {
       "summary.json of a run directory (or what RUNNING says) as the C++ reader checks it, "
       "written again as JSON text, and the run's status");
   m.def(
-      "read_summary", [](const std::string& path) { return ex::summary_json(ex::read_summary(path)); },
+      "read_summary",
+      [](const std::string& path) { return ex::summary_json(ex::read_summary(path)); },
       "a summary.json file, checked, as JSON text");
   m.def("read_trials", &read_trials_columns, "trials.csv as {column: array}");
   m.def(
       "read_trace", [](const std::string& path) { return trace_dict(ex::read_trace(path)); },
       "trace_*.csv as {column: array}");
   m.def(
-      "read_spikes",
-      [](const std::string& path) { return spikes_dict(ex::read_spikes(path)); },
+      "read_spikes", [](const std::string& path) { return spikes_dict(ex::read_spikes(path)); },
       "spikes_*.csv as {t_s, population, neuron}");
   m.def(
       "read_npy", [](const std::string& path) { return weight_array(ex::read_npy(path)); },
@@ -392,7 +392,9 @@ PYBIND11_MODULE(_core, m) {
            py::arg("scenario"), py::arg("scenarios_dir"), py::arg("sets"), py::arg("seed"))
       .def(
           "set_inputs",
-          [](PyNetwork& n, double head, double ag, double ant) { n.net().set_inputs(head, ag, ant); },
+          [](PyNetwork& n, double head, double ag, double ant) {
+            n.net().set_inputs(head, ag, ant);
+          },
           py::arg("head_velocity_deg_s"), py::arg("eps_agonist"), py::arg("eps_antagonist"))
       .def(
           "set_gc_state",
@@ -423,18 +425,17 @@ PYBIND11_MODULE(_core, m) {
       .def("spikes", [](PyNetwork& n) { return spikes_dict(n.net().raster()); })
       .def("clear_spikes", [](PyNetwork& n) { n.net().clear_raster(); })
       .def("parameters", [](const PyNetwork& n) { return parameters_dict(*n.prepared().registry); })
-      .def_property_readonly("pfpc_weights",
-                             [](py::object self) {
-                               return pfpc_view(self.cast<PyNetwork&>().net(), self);
-                             })
-      .def_property_readonly("mfvn_weights",
-                             [](py::object self) {
-                               return mfvn_view(self.cast<PyNetwork&>().net(), self);
-                             })
-      .def("set_pfpc_weight",
-           [](PyNetwork& n, int gc, int pc, double w) { n.net().pfpc_mutable().set_weight(gc, pc, w); })
-      .def("set_mfvn_weight",
-           [](PyNetwork& n, int mf, int vn, double w) { n.net().mfvn_mutable().set_weight(mf, vn, w); });
+      .def_property_readonly(
+          "pfpc_weights",
+          [](py::object self) { return pfpc_view(self.cast<PyNetwork&>().net(), self); })
+      .def_property_readonly(
+          "mfvn_weights",
+          [](py::object self) { return mfvn_view(self.cast<PyNetwork&>().net(), self); })
+      .def("set_pfpc_weight", [](PyNetwork& n, int gc, int pc,
+                                 double w) { n.net().pfpc_mutable().set_weight(gc, pc, w); })
+      .def("set_mfvn_weight", [](PyNetwork& n, int mf, int vn, double w) {
+        n.net().mfvn_mutable().set_weight(mf, vn, w);
+      });
 
   // The loop, one trial at a time.
   py::class_<ex::SteppedRun>(m, "SteppedRun")
@@ -461,45 +462,52 @@ PYBIND11_MODULE(_core, m) {
           },
           "runs the next trial without the interpreter lock; returns its metrics")
       .def("trials_csv", &ex::SteppedRun::trials_csv)
-      .def("trials", [](const ex::SteppedRun& r) {
-        const std::string csv = r.trials_csv();
-        // The rows as trials.csv has them, through its own reader.
-        std::vector<ex::TrialRow> rows;
-        for (const TrialSummary& s : r.rows()) {
-          ex::TrialRow row;
-          row.trial = s.trial;
-          row.mae_deg_s = s.mae_deg_s;
-          row.gain = s.gain;
-          row.phase_deg = s.phase_deg;
-          row.cf_rate_hz = s.cf_rate_hz;
-          row.pc_rate_hz = s.pc_rate_hz;
-          row.vn_rate_hz = s.vn_rate_hz;
-          row.mean_pfpc_nS = s.mean_pfpc_nS;
-          row.mean_mfvn_nS = s.mean_mfvn_nS;
-          row.quick_phases = s.quick_phases;
-          row.eye_limit_fraction = s.eye_limit_fraction;
-          row.slip_ratio = s.slip_ratio;
-          for (const auto& c : s.components) row.components.emplace_back(c.gain, c.phase_deg);
-          rows.push_back(std::move(row));
-        }
-        return trial_columns(rows, csv_header(csv));
-      })
+      .def("trials",
+           [](const ex::SteppedRun& r) {
+             const std::string csv = r.trials_csv();
+             // The rows as trials.csv has them, through its own reader.
+             std::vector<ex::TrialRow> rows;
+             for (const TrialSummary& s : r.rows()) {
+               ex::TrialRow row;
+               row.trial = s.trial;
+               row.mae_deg_s = s.mae_deg_s;
+               row.gain = s.gain;
+               row.phase_deg = s.phase_deg;
+               row.cf_rate_hz = s.cf_rate_hz;
+               row.pc_rate_hz = s.pc_rate_hz;
+               row.vn_rate_hz = s.vn_rate_hz;
+               row.mean_pfpc_nS = s.mean_pfpc_nS;
+               row.mean_mfvn_nS = s.mean_mfvn_nS;
+               row.quick_phases = s.quick_phases;
+               row.eye_limit_fraction = s.eye_limit_fraction;
+               row.slip_ratio = s.slip_ratio;
+               for (const auto& c : s.components) row.components.emplace_back(c.gain, c.phase_deg);
+               rows.push_back(std::move(row));
+             }
+             return trial_columns(rows, csv_header(csv));
+           })
       .def("trials_done", [](const ex::SteppedRun& r) { return static_cast<int>(r.rows().size()); })
       .def("first_trial", &ex::SteppedRun::first_trial)
       .def("scenario_trials", [](const ex::SteppedRun& r) { return r.scenario().trials; })
       .def("scenario_name", [](const ex::SteppedRun& r) { return r.scenario().name; })
       .def("backend", [](const ex::SteppedRun& r) { return r.scenario().backend; })
       .def("config_yaml",
-           [](const ex::SteppedRun& r) { return ex::scenario_config_yaml(r.scenario(), r.registry()); })
+           [](const ex::SteppedRun& r) {
+             return ex::scenario_config_yaml(r.scenario(), r.registry());
+           })
       .def("parameters", [](const ex::SteppedRun& r) { return parameters_dict(r.registry()); })
       .def("trace_last", [](const ex::SteppedRun& r) { return trace_dict(r.trace_last()); })
       .def("trace_first", [](const ex::SteppedRun& r) { return trace_dict(r.trace_first()); })
       .def("spikes_first", [](ex::SteppedRun& r) { return spikes_dict(r.loop().raster_first()); })
       .def("spikes_last", [](ex::SteppedRun& r) { return spikes_dict(r.loop().raster_last()); })
       .def("pfpc_weights",
-           [](py::object self) { return pfpc_view(self.cast<ex::SteppedRun&>().loop().network(), self); })
+           [](py::object self) {
+             return pfpc_view(self.cast<ex::SteppedRun&>().loop().network(), self);
+           })
       .def("mfvn_weights",
-           [](py::object self) { return mfvn_view(self.cast<ex::SteppedRun&>().loop().network(), self); })
+           [](py::object self) {
+             return mfvn_view(self.cast<ex::SteppedRun&>().loop().network(), self);
+           })
       .def("save_state", &ex::SteppedRun::save_state, py::arg("path"), py::arg("run_dir") = "",
            py::call_guard<py::gil_scoped_release>())
       .def("write", &ex::SteppedRun::write, py::arg("dir"), py::arg("force") = false,

@@ -103,6 +103,19 @@ class SameAsCommandLine(unittest.TestCase):
             again.load_state(state)
 
 
+    def test_the_mujoco_head_gives_the_clis_bytes(self):
+        if "sim" not in vorbench._core.backend_names():
+            self.skipTest("this build has no sim backend")
+        cli = cli_run(scratch("cli_h30_sim"), "--backend", "sim", trials=2)
+        exp = vorbench.Experiment("h30", backend="sim", trials=2)
+        exp.run_trials(2)
+        out = scratch("python_h30_sim")
+        exp.save(out)
+        for name in SAME_BYTES:
+            with open(os.path.join(cli, name), "rb") as a, open(os.path.join(out, name), "rb") as b:
+                self.assertEqual(a.read(), b.read(), name)
+
+
 class Readers(unittest.TestCase):
     def setUp(self):
         self.dir = cli_h30()
