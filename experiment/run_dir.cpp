@@ -803,6 +803,35 @@ std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& 
   return events;
 }
 
+std::vector<SupervisorLog::Sample> read_realtime(const std::string& path) {
+  const auto lines = read_lines(path);
+  const std::string header = "wall_s,st_net_minus_rt_ms,level,speed";
+  if (lines[0] != header)
+    throw RunFileError(path, 1, "header is '" + lines[0] + "', expected '" + header + "'");
+  std::vector<SupervisorLog::Sample> samples;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const int line = static_cast<int>(i) + 1;
+    const auto f = split_csv(lines[i]);
+    if (f.size() != 4)
+      throw RunFileError(path, line,
+                         std::to_string(f.size()) +
+                             " fields, expected 4 (truncated or malformed line '" + lines[i] +
+                             "')");
+    SupervisorLog::Sample s{};
+    s.wall_s = parse_field(f[0], path, line, "wall_s", false);
+    s.gap_ms = parse_field(f[1], path, line, "st_net_minus_rt_ms", false);
+    const double level = parse_field(f[2], path, line, "level", false);
+    if (level < 0 || level > 4 || level != std::floor(level))
+      throw RunFileError(path, line, "column 'level' is '" + f[2] + "', expected 0..4");
+    s.level = static_cast<int>(level);
+    s.speed = parse_field(f[3], path, line, "speed", false);
+    if (!samples.empty() && s.wall_s < samples.back().wall_s)
+      throw RunFileError(path, line, "wall_s must not decrease from row to row");
+    samples.push_back(s);
+  }
+  return samples;
+}
+
 WeightMatrix read_npy(const std::string& path) {
   const std::string bytes = read_whole_file(path);
   auto bad = [&](const std::string& why) {

@@ -197,6 +197,8 @@ struct SpikeRow {
   int neuron;
 };
 std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& params = {});
+// realtime.csv: wall_s,st_net_minus_rt_ms,level,speed; levels 0..4, wall_s increasing.
+std::vector<SupervisorLog::Sample> read_realtime(const std::string& path);
 // A float32 or float64 2-D .npy (little-endian, C order) as float32.
 WeightMatrix read_npy(const std::string& path);
 // The summary of the run directory DIR: summary.json, or while RUNNING is there and summary.json

@@ -373,6 +373,38 @@ PYBIND11_MODULE(_core, m) {
       "read_spikes", [](const std::string& path) { return spikes_dict(ex::read_spikes(path)); },
       "spikes_*.csv as {t_s, population, neuron}");
   m.def(
+      "read_realtime",
+      [](const std::string& path) {
+        std::vector<double> wall_s, gap_ms, level, speed;
+        for (const auto& r : ex::read_realtime(path)) {
+          wall_s.push_back(r.wall_s);
+          gap_ms.push_back(r.gap_ms);
+          level.push_back(r.level);
+          speed.push_back(r.speed);
+        }
+        py::dict d;
+        d["wall_s"] = owned_array(std::move(wall_s));
+        d["st_net_minus_rt_ms"] = owned_array(std::move(gap_ms));
+        d["level"] = owned_array(std::move(level));
+        d["speed"] = owned_array(std::move(speed));
+        return d;
+      },
+      "realtime.csv as {column: array}");
+  m.def(
+      "read_state_header",
+      [](const std::string& path) {
+        const StateFile f = read_state_file(path);  // checks magic, version, length, checksum
+        py::dict d;
+        d["version"] = f.header.version;
+        d["structure"] = f.header.structure;
+        d["notes"] = f.header.notes;
+        std::vector<std::string> sections;
+        for (const auto& [name, fields] : f.sections) sections.push_back(name);
+        d["sections"] = sections;
+        return d;
+      },
+      "a state file (state_end.bin), checked: its header and the names of its sections");
+  m.def(
       "read_npy", [](const std::string& path) { return weight_array(ex::read_npy(path)); },
       "a float32 or float64 2-D .npy as a float32 array");
   m.def(

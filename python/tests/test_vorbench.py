@@ -168,6 +168,33 @@ class Readers(unittest.TestCase):
         self.assertEqual(config["calibration.teaching_w_nS"], 0.2)
         self.assertIs(config["plasticity.pfpc"], True)
 
+    def test_realtime_and_state_files(self):
+        out = cli_run(scratch("cli_h30_realtime"), "--realtime", "--save-state", trials=2)
+        run = vorbench.Run(out)
+        with open(os.path.join(out, "realtime.csv")) as f:
+            rows = list(csv.DictReader(f))
+        realtime = run.realtime()
+        self.assertEqual(list(realtime), list(rows[0]))
+        for name, column in realtime.items():
+            np.testing.assert_array_equal(column, [float(r[name]) for r in rows], name)
+        state = run.state()
+        self.assertEqual(dict(state["notes"])["trials_done"], "2")
+        self.assertEqual(dict(state["notes"])["run_dir"], os.path.abspath(out))
+        self.assertIn("network", state["sections"])
+        import matplotlib
+
+        matplotlib.use("Agg")
+        self.assertEqual(len(vorbench.figures.realtime(run).axes), 3)
+        with open(os.path.join(out, "realtime.csv"), "a") as f:
+            f.write("99,1,9,1\n")
+        with self.assertRaisesRegex(vorbench.RunFileError,
+                                    f"realtime.csv:{len(rows) + 2}: column 'level' is '9'"):
+            run.realtime()
+        with open(os.path.join(out, "state_end.bin"), "r+b") as f:
+            f.truncate(200)
+        with self.assertRaisesRegex(vorbench.StateFileError, "state_end.bin"):
+            run.state()
+
     def test_batch_table(self):
         batch_dir = scratch("batch")
         os.makedirs(batch_dir)

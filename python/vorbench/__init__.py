@@ -14,6 +14,8 @@ the program accept and refuse the same files with the same messages. Docs: docs/
 
 import json
 import os
+import sys
+import time
 
 import numpy as np
 
@@ -106,6 +108,15 @@ class Run:
             raise ValueError(f"weights({synapse!r}, {when!r}): give 'pfpc' or 'mfvn', and "
                              "'start' or 'end'")
         return _core.read_npy(self._file(f"weights_{synapse}_{when}"))
+
+    def realtime(self):
+        """realtime.csv (realtime runs) as {wall_s, st_net_minus_rt_ms, level, speed}."""
+        return _core.read_realtime(self._file("realtime"))
+
+    def state(self):
+        """state_end.bin (--save-state), checked: its header (version, structure, notes: trials
+        done, backend, motion, run_dir, scenario) and its sections' names."""
+        return _core.read_state_header(self._file("state_end"))
 
     @property
     def config(self):
@@ -279,13 +290,21 @@ class Experiment:
     def trials_done(self):
         return self._run.trials_done()
 
-    def run_trials(self, n, callback=None):
+    def run_trials(self, n, callback=None, progress=False):
         """Runs n trials; callback(metrics) after each (a dict: trial, mae_deg_s, gain, ...);
-        returns the list of their metrics."""
+        returns the list of their metrics. progress=True prints after each trial, to stderr,
+        the trials done, the time so far and the ETA (the mean trial time so far x the trials
+        left), as `vorbench run` does."""
         done = []
-        for _ in range(int(n)):
+        start = time.perf_counter()
+        for k in range(int(n)):
             metrics = self._run.run_trial()
             done.append(metrics)
+            if progress:
+                elapsed = time.perf_counter() - start
+                eta = "" if k + 1 == n else f"  ETA {elapsed / (k + 1) * (n - k - 1):.1f} s"
+                print(f"[{self.scenario}] trial {k + 1}/{n}  {elapsed:.1f} s elapsed{eta}",
+                      file=sys.stderr, flush=True)
             if callback is not None:
                 callback(metrics)
         return done

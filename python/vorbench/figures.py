@@ -37,11 +37,8 @@ def run_data(run):
     for synapse in ("pfpc", "mfvn"):
         for when in ("start", "end"):
             data[f"{synapse}_{when}"] = run.weights(synapse, when)
-    realtime = os.path.join(run.path, "realtime.csv")
-    data["realtime"] = None
-    if os.path.exists(realtime):
-        vr = _script("vorbench_results")
-        data["realtime"] = vr.read_csv(realtime, vr.REALTIME_COLUMNS)
+    data["realtime"] = run.realtime() if os.path.exists(os.path.join(run.path, "realtime.csv")) \
+        else None
     return data
 
 
