@@ -3,7 +3,8 @@
 # results/plot_*.py as functions. Built into build/python/vorbench/ (PYTHONPATH=build/python);
 # python/install.py points Debian's interpreter at it. The root CMakeLists adds this folder when
 # pybind11 and Python's development files with NumPy are found, and not in sanitizer builds.
-pybind11_add_module(vorbench_python_core MODULE vorbench_module.cpp)
+# NO_EXTRAS: no link-time optimisation (the libraries it links are not LTO objects).
+pybind11_add_module(vorbench_python_core MODULE NO_EXTRAS vorbench_module.cpp)
 set_target_properties(vorbench_python_core PROPERTIES
   OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/vorbench")
