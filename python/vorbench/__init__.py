@@ -128,7 +128,8 @@ class Run:
 
 
 class Batch:
-    """A batch folder (`vorbench batch`): a run directory per scenario."""
+    """A batch folder (`vorbench batch`): a run directory per scenario, named by it; `.runs`
+    maps the folder names to their Run."""
 
     def __init__(self, path):
         self.path = os.fspath(path)
@@ -140,8 +141,7 @@ class Batch:
             folder = os.path.join(self.path, entry)
             if os.path.isdir(folder) and any(
                     os.path.exists(os.path.join(folder, _FILES[k])) for k in ("summary", "running")):
-                run = Run(folder)
-                self.runs[run.summary["scenario"]] = run
+                self.runs[entry] = Run(folder)  # the folder is the scenario's name
         if not self.runs:
             raise RunFileError(f"{self.path}: no run directory in it (give a batch folder "
                                "written by `vorbench batch`)")
