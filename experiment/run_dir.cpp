@@ -86,6 +86,17 @@ std::vector<std::string> split_csv(const std::string& line) {
   }
 }
 
+// Row i of a CSV file's `lines` (line i + 1 of the file) as exactly `count` fields.
+std::vector<std::string> csv_row(const std::string& path, const std::vector<std::string>& lines,
+                                 std::size_t i, std::size_t count) {
+  std::vector<std::string> f = split_csv(lines[i]);
+  if (f.size() != count)
+    throw RunFileError(path, static_cast<int>(i) + 1,
+                       std::to_string(f.size()) + " fields, expected " + std::to_string(count) +
+                           " (truncated or malformed line '" + lines[i] + "')");
+  return f;
+}
+
 // A finite number, or NaN for an empty field when `may_be_empty`.
 double parse_field(const std::string& field, const std::string& path, int line,
                    const std::string& column, bool may_be_empty) {
@@ -698,12 +709,7 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
   std::vector<TrialRow> rows;
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const int line = static_cast<int>(i) + 1;
-    const auto f = split_csv(lines[i]);
-    if (f.size() != header.size())
-      throw RunFileError(path, line,
-                         std::to_string(f.size()) + " fields, expected " +
-                             std::to_string(header.size()) + " (truncated or malformed line '" +
-                             lines[i] + "')");
+    const auto f = csv_row(path, lines, i, header.size());
     TrialRow r;
     const double trial = parse_field(f[0], path, line, "trial", false);
     r.trial = static_cast<int>(trial);
@@ -752,12 +758,7 @@ TrialTrace read_trace(const std::string& path) {
                                     &t.io_ant_input, &t.eye_pos_deg,    &t.quick_phase};
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const int line = static_cast<int>(i) + 1;
-    const auto f = split_csv(lines[i]);
-    if (f.size() != n_columns)
-      throw RunFileError(path, line,
-                         std::to_string(f.size()) + " fields, expected " +
-                             std::to_string(n_columns) + " (truncated or malformed line '" +
-                             lines[i] + "')");
+    const auto f = csv_row(path, lines, i, n_columns);
     for (std::size_t c = 0; c < n_columns; ++c)
       columns[c]->push_back(parse_field(f[c], path, line, kTraceColumns[c], c >= 4));
     if (t.t_s.size() > 1 && t.t_s.back() <= t.t_s[t.t_s.size() - 2])
@@ -780,12 +781,7 @@ std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& 
   events.reserve(lines.size() - 1);
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const int line = static_cast<int>(i) + 1;
-    const auto f = split_csv(lines[i]);
-    if (f.size() != 3)
-      throw RunFileError(path, line,
-                         std::to_string(f.size()) +
-                             " fields, expected 3 (truncated or malformed line '" + lines[i] +
-                             "')");
+    const auto f = csv_row(path, lines, i, 3);
     const double t_s = parse_field(f[0], path, line, "t_s", false);
     const auto* found = std::find_if(std::begin(sizes), std::end(sizes), [&](const auto& p) {
       return f[1] == population_name(p.first);
@@ -811,12 +807,7 @@ std::vector<SupervisorLog::Sample> read_realtime(const std::string& path) {
   std::vector<SupervisorLog::Sample> samples;
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const int line = static_cast<int>(i) + 1;
-    const auto f = split_csv(lines[i]);
-    if (f.size() != 4)
-      throw RunFileError(path, line,
-                         std::to_string(f.size()) +
-                             " fields, expected 4 (truncated or malformed line '" + lines[i] +
-                             "')");
+    const auto f = csv_row(path, lines, i, 4);
     SupervisorLog::Sample s{};
     s.wall_s = parse_field(f[0], path, line, "wall_s", false);
     s.gap_ms = parse_field(f[1], path, line, "st_net_minus_rt_ms", false);
