@@ -172,6 +172,99 @@ std::string signal_name(int signal) {
   return "signal " + std::to_string(signal);
 }
 
+PreparedRun prepare_run(const RunOptions& o) {
+  PreparedRun p;
+  p.config = std::make_unique<ExperimentConfig>();
+  p.registry = std::make_unique<ParamRegistry>(make_registry(p.config.get()));
+  const ParamRegistry& registry = *p.registry;
+  Scenario& sc = p.scenario;
+  sc = load_scenario(o.scenario, o.scenarios_dir, registry);
+  for (const auto& s : o.sets) apply_set(sc, s, registry);
+  if (o.trials) apply_set(sc, "trials=" + std::to_string(*o.trials), registry, "--trials");
+  if (o.seed) apply_set(sc, "seed=" + std::to_string(*o.seed), registry, "--seed");
+  if (!o.backend.empty()) apply_set(sc, "backend=" + o.backend, registry, "--backend");
+  if (!o.load_state.empty()) apply_set(sc, "load_state=" + o.load_state, registry, "--load-state");
+  if (!o.model.empty()) apply_set(sc, "model=" + o.model, registry, "--model");
+  apply_overrides(sc, registry);
+  p.config->validate();
+  check_backend(sc, backend_names());  // before the run directory is touched
+  if (!(o.peak_scale > 0 && o.peak_scale <= 1)) {
+    throw std::invalid_argument("--peak-scale " + format_number(o.peak_scale) +
+                                ": must be in (0, 1]. Fix: e.g. --peak-scale 0.2 for a dry run");
+  }
+  if (o.peak_scale != 1.0) scale_motion(&sc, o.peak_scale);
+  // On a robot, the motion is checked against the robot's profile before anything moves.
+  if (sc.backend == "yarp") {
+    const std::string profile_file =
+        o.robot_profile.empty() ? (fs::path(o.source_dir) / "robots" / "icub.yaml").string()
+                                : o.robot_profile;
+    const RobotProfile profile = load_robot_profile(profile_file);
+    check_motion_against_profile(profile, sc.motion(), sc.file.empty() ? sc.name : sc.file);
+    p.robot_profile_file = profile_file;
+  }
+  if (!sc.model.empty()) {
+    const std::string at = sc.model_file.empty() ? sc.file : sc.model_file;
+    if (sc.backend != "sim")
+      throw ScenarioError(at, sc.model_line, "model",
+                          "a head model is for the sim backend; this run's backend is '" +
+                              sc.backend + "'. Fix: add --backend sim, or leave the model out");
+    sc.model = fs::absolute(sc.model).lexically_normal().string();
+    if (!fs::is_regular_file(sc.model))
+      throw ScenarioError(at, sc.model_line, "model",
+                          "the head model '" + sc.model +
+                              "' does not exist. Fix: build one with `vorbench model build "
+                              "--urdf URDF --out DIR` and give DIR/NAME.xml");
+  }
+  // A saved state is read and checked against this run's structure before the run directory
+  // is touched: a refused state leaves nothing behind.
+  if (!sc.load_state.empty()) {
+    if (o.flow_every > 0 || o.video || !o.video_trials.empty() || o.error_source == "flow")
+      throw std::invalid_argument(
+          "--load-state does not go with --flow-every, --video or --error-source flow yet "
+          "(they count trials from 1). Fix: leave those options out of the continued run");
+    sc.load_state = resolve_state_file(sc.load_state);
+    p.state = read_state_file(sc.load_state);
+    check_structure(sc.load_state, p.state->header, structural_parameters(*p.config));
+    const std::string done = p.state->header.note("trials_done");
+    if (done.empty() || done.find_first_not_of("0123456789") != std::string::npos ||
+        done.size() > 9)
+      throw StateFileError(sc.load_state, "records no trial count. Fix: save the state again");
+    p.provenance.loaded_from = sc.load_state;
+    p.provenance.source_run = p.state->header.note("run_dir");
+    p.provenance.first_trial = std::stoi(done) + 1;
+  }
+  return p;
+}
+
+std::vector<std::pair<std::string, std::string>> run_overrides(const PreparedRun& run) {
+  ExperimentConfig defaults;
+  return changed_parameters(*run.registry, make_registry(&defaults));
+}
+
+BackendOptions run_backend_options(const PreparedRun& run, BackendOptions options) {
+  if (!run.robot_profile_file.empty()) options["robot_profile"] = run.robot_profile_file;
+  if (!run.scenario.model.empty()) options["sim_model"] = run.scenario.model;
+  return options;
+}
+
+std::unique_ptr<VorLoop> make_loop(const PreparedRun& run, HeadBackend& backend, bool realtime) {
+  const Scenario& sc = run.scenario;
+  auto loop = std::make_unique<VorLoop>(*run.config, sc.motion(), backend, sc.seed, realtime,
+                                        run.provenance.first_trial - 1 + sc.trials);
+  if (run.state) loop->load_state(sc.load_state, *run.state);
+  return loop;
+}
+
+void add_results(RunSummary* summary, const PreparedRun& run, const VorLoop& loop,
+                 const std::vector<TrialSummary>& rows) {
+  summary->error_full_scale_deg_s = loop.error_full_scale_deg_s();
+  summary->decoder_deg_s_per_spike = loop.decoder_alpha_deg_s_per_spike();
+  summary->first = trial_metrics(rows.front());
+  summary->last = trial_metrics(rows.back());
+  summary->contingency_percent.emplace();  // null unless realtime
+  summary->overrides = run_overrides(run);
+}
+
 RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
   RunResult result;
   std::vector<TrialSummary> rows;  // outside the try: kept when the run fails
@@ -183,71 +276,16 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
   // the sinusoid, whose trials.csv stays as it always was.
   bool motion_columns = false;
   try {
-    ExperimentConfig config;
-    ParamRegistry registry = make_registry(&config);
-    Scenario sc = load_scenario(o.scenario, o.scenarios_dir, registry);
-    for (const auto& s : o.sets) apply_set(sc, s, registry);
-    if (o.trials) apply_set(sc, "trials=" + std::to_string(*o.trials), registry, "--trials");
-    if (o.seed) apply_set(sc, "seed=" + std::to_string(*o.seed), registry, "--seed");
-    if (!o.backend.empty()) apply_set(sc, "backend=" + o.backend, registry, "--backend");
-    if (!o.load_state.empty())
-      apply_set(sc, "load_state=" + o.load_state, registry, "--load-state");
-    if (!o.model.empty()) apply_set(sc, "model=" + o.model, registry, "--model");
-    apply_overrides(sc, registry);
-    config.validate();
-    check_backend(sc, backend_names());  // before the run directory is touched
-    if (!(o.peak_scale > 0 && o.peak_scale <= 1)) {
-      throw std::invalid_argument("--peak-scale " + format_number(o.peak_scale) +
-                                  ": must be in (0, 1]. Fix: e.g. --peak-scale 0.2 for a dry run");
-    }
-    if (o.peak_scale != 1.0) scale_motion(&sc, o.peak_scale);
-    // On a robot, the motion is checked against the robot's profile before anything moves.
-    BackendOptions profile_options;
-    if (sc.backend == "yarp") {
-      const std::string profile_file =
-          o.robot_profile.empty() ? (fs::path(o.source_dir) / "robots" / "icub.yaml").string()
-                                  : o.robot_profile;
-      const RobotProfile profile = load_robot_profile(profile_file);
-      check_motion_against_profile(profile, sc.motion(), sc.file.empty() ? sc.name : sc.file);
-      profile_options["robot_profile"] = profile_file;
-    }
-    if (!sc.model.empty()) {
-      const std::string at = sc.model_file.empty() ? sc.file : sc.model_file;
-      if (sc.backend != "sim")
-        throw ScenarioError(at, sc.model_line, "model",
-                            "a head model is for the sim backend; this run's backend is '" +
-                                sc.backend + "'. Fix: add --backend sim, or leave the model out");
-      sc.model = fs::absolute(sc.model).lexically_normal().string();
-      if (!fs::is_regular_file(sc.model))
-        throw ScenarioError(at, sc.model_line, "model",
-                            "the head model '" + sc.model +
-                                "' does not exist. Fix: build one with `vorbench model build "
-                                "--urdf URDF --out DIR` and give DIR/NAME.xml");
-    }
+    PreparedRun prepared = prepare_run(o);
+    const ExperimentConfig& config = *prepared.config;
+    const ParamRegistry& registry = *prepared.registry;
+    const Scenario& sc = prepared.scenario;
+    const std::optional<StateFile>& state = prepared.state;
+    StateProvenance& provenance = prepared.provenance;
     motion_columns = sc.motion().kind != MotionKind::kSinusoid;
 #if VORBENCH_WITH_VISION
     if (!o.video_trials.empty()) vision::select_video_trials(sc.trials, o.video_trials);  // throws
 #endif
-    // A saved state is read and checked against this run's structure before the run directory
-    // is touched: a refused state leaves nothing behind.
-    std::optional<StateFile> state;
-    StateProvenance provenance;
-    if (!sc.load_state.empty()) {
-      if (o.flow_every > 0 || o.video || !o.video_trials.empty() || o.error_source == "flow")
-        throw std::invalid_argument(
-            "--load-state does not go with --flow-every, --video or --error-source flow yet "
-            "(they count trials from 1). Fix: leave those options out of the continued run");
-      sc.load_state = resolve_state_file(sc.load_state);
-      state = read_state_file(sc.load_state);
-      check_structure(sc.load_state, state->header, structural_parameters(config));
-      const std::string done = state->header.note("trials_done");
-      if (done.empty() || done.find_first_not_of("0123456789") != std::string::npos ||
-          done.size() > 9)
-        throw StateFileError(sc.load_state, "records no trial count. Fix: save the state again");
-      provenance.loaded_from = sc.load_state;
-      provenance.source_run = state->header.note("run_dir");
-      provenance.first_trial = std::stoi(done) + 1;
-    }
     result.scenario = sc.name;
     const std::string out =
         o.out_dir.empty() ? (fs::path(o.source_dir) / "results" / sc.name).string() : o.out_dir;
@@ -261,17 +299,14 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
 
     // A robot's side of the run is recorded in yarpdatadumper's layout (replayable with YARP's
     // tools, importable with `vorbench import`).
-    BackendOptions backend_options = o.backend_options;
-    backend_options.insert(profile_options.begin(), profile_options.end());
-    if (!sc.model.empty()) backend_options["sim_model"] = sc.model;
+    BackendOptions backend_options = run_backend_options(prepared, o.backend_options);
     if (sc.backend == "yarp" && !backend_options.count("record_dir"))
       backend_options["record_dir"] = files->path(run_file::kYarpSession);
     backend = make_backend(sc.backend, backend_options);
     const bool realtime = o.realtime || backend->wall_clock();
     summary.realtime = realtime;
-    VorLoop loop(config, sc.motion(), *backend, sc.seed, realtime,
-                 provenance.first_trial - 1 + sc.trials);
-    if (state) loop.load_state(sc.load_state, *state);
+    const std::unique_ptr<VorLoop> made = make_loop(prepared, *backend, realtime);
+    VorLoop& loop = *made;
     if (o.error_source == "flow" && config.loop.visual_gain != 1.0 && !loop.surround_moves())
       throw std::invalid_argument(
           "--error-source flow with loop.visual_gain=" + format_number(config.loop.visual_gain) +
@@ -348,13 +383,9 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     }
     if (state || o.save_state) summary.state = provenance;
 
-    summary.error_full_scale_deg_s = loop.error_full_scale_deg_s();
-    summary.decoder_deg_s_per_spike = loop.decoder_alpha_deg_s_per_spike();
-    summary.first = trial_metrics(result.first);
-    summary.last = trial_metrics(result.last);
+    add_results(&summary, prepared, loop, rows);
     summary.realtime_factor = result.realtime_factor;
     summary.wall_s = result.wall_s;
-    summary.contingency_percent.emplace();  // null unless realtime
     if (realtime) {
       files->write_realtime(loop.supervisor_log());
       const auto pct = loop.supervisor_log().percent_at_level();
@@ -363,8 +394,6 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     }
     if (slips) summary.slip_flow_deg_s = SlipFlow{result.slip_flow_first, result.slip_flow_last};
     summary.error_source = o.error_source;
-    ExperimentConfig defaults;
-    summary.overrides = changed_parameters(registry, make_registry(&defaults));
     files->finish(summary);
 
     result.ok = true;

@@ -86,6 +86,17 @@ std::vector<std::string> split_csv(const std::string& line) {
   }
 }
 
+// Row i of a CSV file's `lines` (line i + 1 of the file) as exactly `count` fields.
+std::vector<std::string> csv_row(const std::string& path, const std::vector<std::string>& lines,
+                                 std::size_t i, std::size_t count) {
+  std::vector<std::string> f = split_csv(lines[i]);
+  if (f.size() != count)
+    throw RunFileError(path, static_cast<int>(i) + 1,
+                       std::to_string(f.size()) + " fields, expected " + std::to_string(count) +
+                           " (truncated or malformed line '" + lines[i] + "')");
+  return f;
+}
+
 // A finite number, or NaN for an empty field when `may_be_empty`.
 double parse_field(const std::string& field, const std::string& path, int line,
                    const std::string& column, bool may_be_empty) {
@@ -698,12 +709,7 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
   std::vector<TrialRow> rows;
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const int line = static_cast<int>(i) + 1;
-    const auto f = split_csv(lines[i]);
-    if (f.size() != header.size())
-      throw RunFileError(path, line,
-                         std::to_string(f.size()) + " fields, expected " +
-                             std::to_string(header.size()) + " (truncated or malformed line '" +
-                             lines[i] + "')");
+    const auto f = csv_row(path, lines, i, header.size());
     TrialRow r;
     const double trial = parse_field(f[0], path, line, "trial", false);
     r.trial = static_cast<int>(trial);
@@ -752,18 +758,69 @@ TrialTrace read_trace(const std::string& path) {
                                     &t.io_ant_input, &t.eye_pos_deg,    &t.quick_phase};
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const int line = static_cast<int>(i) + 1;
-    const auto f = split_csv(lines[i]);
-    if (f.size() != n_columns)
-      throw RunFileError(path, line,
-                         std::to_string(f.size()) + " fields, expected " +
-                             std::to_string(n_columns) + " (truncated or malformed line '" +
-                             lines[i] + "')");
+    const auto f = csv_row(path, lines, i, n_columns);
     for (std::size_t c = 0; c < n_columns; ++c)
       columns[c]->push_back(parse_field(f[c], path, line, kTraceColumns[c], c >= 4));
     if (t.t_s.size() > 1 && t.t_s.back() <= t.t_s[t.t_s.size() - 2])
       throw RunFileError(path, line, "t_s must increase from row to row");
   }
   return t;
+}
+
+std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& params) {
+  const auto lines = read_lines(path);
+  if (lines[0] != "t_s,population,neuron")
+    throw RunFileError(path, 1, "header is '" + lines[0] + "', expected 't_s,population,neuron'");
+  const int groups = 2 * params.cells_per_group;  // PC, IO and VN: agonist and antagonist
+  const std::pair<Population, int> sizes[] = {{Population::kMf, params.mf.fibres},
+                                              {Population::kGc, params.gc.cells},
+                                              {Population::kPc, groups},
+                                              {Population::kIo, groups},
+                                              {Population::kVn, groups}};
+  std::vector<SpikeRow> events;
+  events.reserve(lines.size() - 1);
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const int line = static_cast<int>(i) + 1;
+    const auto f = csv_row(path, lines, i, 3);
+    const double t_s = parse_field(f[0], path, line, "t_s", false);
+    const auto* found = std::find_if(std::begin(sizes), std::end(sizes), [&](const auto& p) {
+      return f[1] == population_name(p.first);
+    });
+    if (found == std::end(sizes))
+      throw RunFileError(path, line,
+                         "unknown population '" + f[1] + "', expected MF, GC, PC, IO or VN");
+    const double neuron = parse_field(f[2], path, line, "neuron", false);
+    if (neuron < 0 || neuron >= found->second || neuron != std::floor(neuron))
+      throw RunFileError(
+          path, line,
+          f[1] + " neuron '" + f[2] + "' outside 0.." + std::to_string(found->second - 1));
+    events.push_back({t_s, found->first, static_cast<int>(neuron)});
+  }
+  return events;
+}
+
+std::vector<SupervisorLog::Sample> read_realtime(const std::string& path) {
+  const auto lines = read_lines(path);
+  const std::string header = "wall_s,st_net_minus_rt_ms,level,speed";
+  if (lines[0] != header)
+    throw RunFileError(path, 1, "header is '" + lines[0] + "', expected '" + header + "'");
+  std::vector<SupervisorLog::Sample> samples;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const int line = static_cast<int>(i) + 1;
+    const auto f = csv_row(path, lines, i, 4);
+    SupervisorLog::Sample s{};
+    s.wall_s = parse_field(f[0], path, line, "wall_s", false);
+    s.gap_ms = parse_field(f[1], path, line, "st_net_minus_rt_ms", false);
+    const double level = parse_field(f[2], path, line, "level", false);
+    if (level < 0 || level > 4 || level != std::floor(level))
+      throw RunFileError(path, line, "column 'level' is '" + f[2] + "', expected 0..4");
+    s.level = static_cast<int>(level);
+    s.speed = parse_field(f[3], path, line, "speed", false);
+    if (!samples.empty() && s.wall_s < samples.back().wall_s)
+      throw RunFileError(path, line, "wall_s must not decrease from row to row");
+    samples.push_back(s);
+  }
+  return samples;
 }
 
 WeightMatrix read_npy(const std::string& path) {
