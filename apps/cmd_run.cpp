@@ -165,6 +165,8 @@ extern "C" void on_stop_signal(int signal) {
   if (stop_signal().exchange(signal) != 0) ::_exit(128 + signal);
 }
 
+}  // namespace
+
 void install_stop_handlers() {
   struct sigaction action = {};
   action.sa_handler = on_stop_signal;
@@ -172,6 +174,15 @@ void install_stop_handlers() {
   action.sa_flags = SA_RESTART;
   for (int signal : {SIGINT, SIGTERM}) ::sigaction(signal, &action, nullptr);
 }
+
+std::function<void(const std::string&, int, int, double)> run_progress() {
+  auto progress = std::make_shared<Progress>();
+  return [progress](const std::string& name, int done, int total, double wall_s) {
+    (*progress)(name, done, total, wall_s);
+  };
+}
+
+namespace {
 
 void print_result(const RunResult& r) {
   if (r.interrupted_by) {

@@ -29,10 +29,15 @@ int& exit_code();
 CLI::Validator positive_number();
 // TEXT as a whole number in [min, max]: digits only (no sign, no spaces), no overflow; the
 // parsed value into *out when given.
-bool parse_whole(const std::string& text, std::uint64_t min, std::uint64_t max,
-                 std::uint64_t* out);
+bool parse_whole(const std::string& text, std::uint64_t min, std::uint64_t max, std::uint64_t* out);
 CLI::Validator whole_number(const std::string& what, std::uint64_t min, std::uint64_t max);
 CLI::Validator non_negative_number();
+
+// The run commands' pieces (apps/cmd_run.cpp), for the commands that run scenarios too: SIGINT
+// and SIGTERM end the runs of the process interrupted (experiment/run.h, stop_signal()); progress
+// lines (trial n/N, ETA) on stderr, at most one per scenario per second.
+void install_stop_handlers();
+std::function<void(const std::string&, int, int, double)> run_progress();
 
 // Names a mistyped command or option before CLI11 parses (it would report "A subcommand is
 // required" or miscount positionals instead): the word, the command it was given to, and the

@@ -17,15 +17,6 @@ const char* const kFix =
     "Fix: give a state_end.bin that `vorbench run SCENARIO --save-state` wrote completely (or its "
     "run directory)";
 
-std::uint64_t fnv1a(const char* data, std::size_t size) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  for (std::size_t i = 0; i < size; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
-
 void put_u32(std::string* out, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
 }
@@ -131,6 +122,15 @@ StateNotes structural_parameters(const ExperimentConfig& config) {
     out.emplace_back(key, registry.value_string(*f));
   }
   return out;
+}
+
+std::uint64_t fnv1a(const char* data, std::size_t size) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (std::size_t i = 0; i < size; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
+    h *= 0x100000001b3ull;
+  }
+  return h;
 }
 
 std::uint64_t structure_hash(const StateNotes& structure) {

@@ -50,6 +50,8 @@ const std::vector<std::string>& structural_parameter_keys();
 // Those keys with this configuration's values (as `vorbench params` and config.yaml write them).
 StateNotes structural_parameters(const ExperimentConfig& config);
 std::uint64_t structure_hash(const StateNotes& structure);
+// FNV-1a 64 of SIZE bytes (the structure hash, the checksum; a sweep's config hash).
+std::uint64_t fnv1a(const char* data, std::size_t size);
 
 struct StateHeader {
   std::uint32_t version = kStateFormatVersion;

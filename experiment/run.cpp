@@ -154,6 +154,20 @@ std::string signal_name(int signal) {
   return "signal " + std::to_string(signal);
 }
 
+Scenario resolve_scenario(const RunOptions& o, ExperimentConfig* config,
+                          const ParamRegistry& registry) {
+  Scenario sc = load_scenario(o.scenario, o.scenarios_dir, registry);
+  for (const auto& s : o.sets) apply_set(sc, s, registry);
+  if (o.trials) apply_set(sc, "trials=" + std::to_string(*o.trials), registry, "--trials");
+  if (o.seed) apply_set(sc, "seed=" + std::to_string(*o.seed), registry, "--seed");
+  if (!o.backend.empty()) apply_set(sc, "backend=" + o.backend, registry, "--backend");
+  if (!o.load_state.empty()) apply_set(sc, "load_state=" + o.load_state, registry, "--load-state");
+  apply_overrides(sc, registry);
+  config->validate();
+  check_backend(sc, backend_names());  // before the run directory is touched
+  return sc;
+}
+
 RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
   RunResult result;
   std::vector<TrialSummary> rows;  // outside the try: kept when the run fails
@@ -167,16 +181,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
   try {
     ExperimentConfig config;
     ParamRegistry registry = make_registry(&config);
-    Scenario sc = load_scenario(o.scenario, o.scenarios_dir, registry);
-    for (const auto& s : o.sets) apply_set(sc, s, registry);
-    if (o.trials) apply_set(sc, "trials=" + std::to_string(*o.trials), registry, "--trials");
-    if (o.seed) apply_set(sc, "seed=" + std::to_string(*o.seed), registry, "--seed");
-    if (!o.backend.empty()) apply_set(sc, "backend=" + o.backend, registry, "--backend");
-    if (!o.load_state.empty())
-      apply_set(sc, "load_state=" + o.load_state, registry, "--load-state");
-    apply_overrides(sc, registry);
-    config.validate();
-    check_backend(sc, backend_names());  // before the run directory is touched
+    Scenario sc = resolve_scenario(o, &config, registry);
     motion_columns = sc.motion().kind != MotionKind::kSinusoid;
 #if VORBENCH_WITH_VISION
     if (!o.video_trials.empty()) vision::select_video_trials(sc.trials, o.video_trials);  // throws

@@ -93,6 +93,13 @@ std::string signal_name(int signal);
 // Called after every trial: (scenario name, trials done, trials total, wall seconds so far).
 using ProgressFn = std::function<void(const std::string&, int, int, double)>;
 
+// The scenario a run of `options` plays, resolved: the file, its overrides, the options' --set,
+// trials, seed, backend and load_state applied (in that order) to it and to `config` (behind
+// `registry`), checked (config.validate(), the backend's name). Throws ScenarioError /
+// std::invalid_argument. run_scenario starts with it; a sweep hashes its config.yaml.
+Scenario resolve_scenario(const RunOptions& options, ExperimentConfig* config,
+                          const ParamRegistry& registry);
+
 // Runs one scenario and writes its directory. Never throws: failures are in RunResult.
 RunResult run_scenario(const RunOptions& options, const ProgressFn& progress);
 

@@ -1001,6 +1001,15 @@ RunDirWriter::RunDirWriter(std::string dir, const RunSummary& start, bool force)
   }
 }
 
+bool run_dir_locked(const std::string& dir) {
+  const std::string lock = (fs::path(dir) / kRunLockFile).string();
+  const int fd = ::open(lock.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;  // no lock file: no writer ever claimed it
+  const bool held = ::flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+  ::close(fd);  // releases the shared lock taken when it was free
+  return held;
+}
+
 RunDirWriter::~RunDirWriter() {
   if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock
 }

@@ -234,6 +234,10 @@ class RunDirWriter {
   int lock_fd_ = -1;
 };
 
+// True while a RunDirWriter (of any process) holds DIR's lock: its run is being written. A
+// RUNNING without the lock held is a run that was killed.
+bool run_dir_locked(const std::string& dir);
+
 // The lock file RunDirWriter holds in a run directory (not part of a run: readers ignore it, the
 // clearing of a directory keeps it).
 inline constexpr const char* kRunLockFile = ".lock";

@@ -1,0 +1,115 @@
+// Parameter and seed sweeps (`vorbench sweep`, docs/sweeps.md): a SPEC file names scenarios, a
+// grid (product) and/or a zip (lists varied together) of `--set` values, and seeds. It expands
+// into a manifest, one line per run, and one run directory per line under SWEEP/runs/. Each run
+// is an independent `vorbench sweep task SWEEP INDEX` process (run_scenario of its line, the same
+// as `vorbench run`), started N at a time by the local executor or as one Slurm job array; no
+// file is written by two runs. A run whose directory is complete is skipped when the sweep is
+// started again; failed, interrupted and killed ones are run again.
+//
+// Sweep folder: spec.yaml (a copy of the SPEC as given), manifest.tsv, runs/NAME/ (run
+// directories), logs/ (one log per task), slurm/ (array.sbatch, gather.sbatch, submit.sh, jobs:
+// the submitted job ids), sweep.csv, sweep.md and sweep_*.png (`vorbench sweep report`).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "experiment/run.h"
+
+namespace vorbench::experiment {
+
+// Slurm options of a sweep (SPEC's `slurm:` block; the command line's flags replace them).
+struct SlurmOptions {
+  std::string partition, time, mem, account;  // empty: the cluster's default
+  int max_parallel = 0;                       // the array's %K (0: no limit)
+  int cpus_per_task = 1;                      // a run uses one core
+  std::vector<std::string> extra;             // more sbatch options, each as one argument
+};
+
+struct SweepAxis {
+  std::string key;  // a --set key (fixed keys included: trials, peak_velocity_deg_s)
+  std::vector<std::string> values;  // as written in SPEC
+  bool zipped = false;              // from `zip:` (varies with the other zipped axes)
+};
+
+struct SweepSpec {
+  std::string file;  // where it was loaded from
+  std::string name;
+  std::vector<std::string> scenarios;  // names or paths (a path relative to the SPEC's folder)
+  std::vector<std::string> sets;       // fixed for every run: KEY=VALUE
+  std::vector<SweepAxis> axes;         // grid axes in SPEC order, then the zip axes
+  std::vector<std::uint64_t> seeds;
+  SlurmOptions slurm;
+};
+
+// Loads and checks a SPEC: keys, types, every scenario and every run's resolved configuration
+// (each value of each axis with the scenarios). Throws ScenarioError naming the file, line, key
+// and fix.
+SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_dir);
+
+struct SweepRun {
+  int index = 0;
+  std::string scenario;                                    // as SPEC gives it
+  std::vector<std::pair<std::string, std::string>> swept;  // key, value of each axis
+  std::uint64_t seed = 0;
+  std::vector<std::string> sets;  // every --set of the run (fixed, then swept)
+  std::string config_hash;        // FNV-1a 64 (hex) of the run's resolved config.yaml
+  std::string dir;                // the run directory's name under runs/
+};
+
+// The runs of SPEC: scenarios x (grid product x zip) x seeds, in that order (seeds innermost),
+// each resolved (resolve_scenario) for its config hash. The directory names are
+// NNNN_SCENARIO_KEY=VALUE_..._seedS (KEY the last part of a dotted key unless two axes share it),
+// characters other than letters, digits and . + - = replaced by '_'.
+std::vector<SweepRun> expand_sweep(const SweepSpec& spec, const std::string& scenarios_dir);
+
+// manifest.tsv: a header, then one line per run: index, scenario, seed, the swept values (a
+// column per axis key), sets (';'-joined), config_hash, run_dir.
+std::string manifest_tsv(const SweepSpec& spec, const std::vector<SweepRun>& runs);
+
+struct SweepManifest {
+  std::vector<std::string> keys;  // the swept keys
+  std::vector<SweepRun> runs;
+};
+// Reads SWEEP/manifest.tsv. Throws RunFileError naming the file and line.
+SweepManifest read_manifest(const std::string& sweep_dir);
+
+// Expands SPEC into SWEEP: writes spec.yaml, manifest.tsv and the folders. A folder that already
+// holds a sweep must hold this one (the same manifest): then it is resumed. Throws RunFileError
+// (another sweep there, a folder that is not a sweep's).
+SweepManifest prepare_sweep(const SweepSpec& spec, const std::string& scenarios_dir,
+                            const std::string& sweep_dir);
+
+// A run's state as the sweep sees it: done (complete), running (RUNNING and its writer alive),
+// failed (failed, interrupted, or RUNNING left by a killed writer), pending (not started).
+enum class SweepRunState { kDone, kRunning, kFailed, kPending };
+const char* sweep_run_state_name(SweepRunState state);
+SweepRunState sweep_run_state(const std::string& run_dir);
+std::string sweep_run_dir(const std::string& sweep_dir, const SweepRun& run);
+
+// One task: runs line INDEX of SWEEP's manifest into its run directory (replacing a failed or
+// killed run; a complete one is left as it is). Checks first that the run resolves to the
+// manifest's config hash (a scenario file changed since the expansion is refused).
+RunResult run_sweep_task(const std::string& sweep_dir, int index, const RunOptions& base,
+                         const ProgressFn& progress);
+
+// Writes SWEEP/sweep.csv: one row per manifest line: index, scenario, status, seed, the swept
+// keys, then (complete runs only; empty otherwise) mae_first_deg_s, mae_last_deg_s, mae_ratio,
+// gain_last, phase_last_deg, cf_first_hz, cf_last_hz, config_hash, run_dir. Only what the runs
+// computed goes in it (no wall times): the same runs give the same bytes under any executor.
+// Returns the number of complete runs.
+int write_sweep_csv(const std::string& sweep_dir);
+
+// The Slurm array's index list of `indices` (sorted): ranges a-b joined by ',', then %K when
+// max_parallel > 0, e.g. "0-3,7,9-11%2".
+std::string slurm_array_spec(const std::vector<int>& indices, int max_parallel);
+
+// Writes SWEEP/slurm/array.sbatch (the array over `indices`, each task `BINARY sweep task SWEEP
+// $SLURM_ARRAY_TASK_ID`), gather.sbatch (`BINARY sweep report SWEEP`) and submit.sh (sbatch of
+// the array, then of the gather job with --dependency=afterany on it; it prints
+// "array JOBID gather JOBID" and appends that line to slurm/jobs). Returns submit.sh's path.
+std::string write_slurm_scripts(const std::string& sweep_dir, const SweepSpec& spec,
+                                const std::vector<int>& indices, const std::string& binary);
+
+}  // namespace vorbench::experiment
