@@ -52,3 +52,20 @@ target_compile_definitions(experiment_paradigm_cli_tests PRIVATE
                            VORBENCH_BINARY="$<TARGET_FILE:vorbench>")
 add_dependencies(experiment_paradigm_cli_tests vorbench)
 gtest_discover_tests(experiment_paradigm_cli_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# `vorbench sweep`: expansion, naming, resume and report (the local executor on the built binary).
+add_executable(experiment_sweep_tests sweep_test.cpp)
+target_link_libraries(experiment_sweep_tests PRIVATE vorbench_experiment GTest::gtest_main)
+target_compile_definitions(experiment_sweep_tests PRIVATE VORBENCH_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           VORBENCH_BINARY="$<TARGET_FILE:vorbench>")
+add_dependencies(experiment_sweep_tests vorbench)
+gtest_discover_tests(experiment_sweep_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# `vorbench sweep --executor slurm` on a real single-node Slurm cluster that the test starts and
+# stops itself (as root; it installs slurm-wlm and munge when missing; skipped, 77, otherwise).
+# Label slurm: `./vorbench test` (and so .ci/run) runs it; the sanitizer build (-L unit) does not.
+add_test(NAME slurm_sweep
+         COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/slurm_sweep_test.py"
+                 "$<TARGET_FILE:vorbench>")
+set_tests_properties(slurm_sweep PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900
+                     RUN_SERIAL TRUE)

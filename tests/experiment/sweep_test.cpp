@@ -1,0 +1,263 @@
+// Sweeps (experiment/sweep.h, `vorbench sweep` on the built binary VORBENCH_BINARY): a SPEC of
+// 2 scenarios x 3 values x 2 seeds (5 trials) expands into 12 runs in order, with readable
+// unique directory names and each run's config hash equal to the FNV-1a of the config.yaml that
+// `vorbench run` writes for the same options; the local executor runs them; started again it
+// skips the complete runs and runs the failed, killed and missing ones again (to the same bytes);
+// the report's rows and aggregates agree with the runs' own summary.json.
+#include "experiment/sweep.h"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include "engine/state_io.h"
+#include "tests/scratch_dir.h"
+
+namespace vorbench::experiment {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* const kSpec =
+    "name: small\nscenarios: [h30, h150]\ntrials: 5\nseeds: [1, 2]\n"
+    "grid:\n  calibration.teaching_w_nS: [0.1, 0.2, 0.3]\n";
+
+class SweepTest : public test::ScratchDirTest {
+ protected:
+  std::string scenarios() const { return std::string(VORBENCH_SOURCE_DIR) + "/scenarios"; }
+  int vorbench(const std::string& args) const {
+    const std::string cmd =
+        std::string("'") + VORBENCH_BINARY + "' " + args + " > '" + dir("log.txt") + "' 2>&1";
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  static std::vector<std::vector<std::string>> csv(const std::string& text) {
+    std::vector<std::vector<std::string>> rows;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      std::vector<std::string> fields;
+      std::istringstream l(line);
+      for (std::string f; std::getline(l, f, ',');) fields.push_back(f);
+      if (!line.empty() && line.back() == ',') fields.emplace_back();
+      rows.push_back(fields);
+    }
+    return rows;
+  }
+  static std::string fnv_hex(const std::string& text) {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx",
+                  static_cast<unsigned long long>(vorbench::fnv1a(text.data(), text.size())));
+    return buf;
+  }
+};
+
+TEST_F(SweepTest, ExpandsScenariosTimesValuesTimesSeedsInOrder) {
+  rewrite(dir("spec.yaml"), kSpec);
+  const SweepSpec spec = load_sweep_spec(dir("spec.yaml"), scenarios());
+  const std::vector<SweepRun> runs = expand_sweep(spec, scenarios());
+  ASSERT_EQ(runs.size(), 12u);
+  EXPECT_EQ(runs[0].dir, "0000_h30_teaching_w_nS=0.1_seed1");
+  EXPECT_EQ(runs[1].dir, "0001_h30_teaching_w_nS=0.1_seed2");
+  EXPECT_EQ(runs[2].dir, "0002_h30_teaching_w_nS=0.2_seed1");
+  EXPECT_EQ(runs[11].dir, "0011_h150_teaching_w_nS=0.3_seed2");
+  EXPECT_EQ(runs[7].scenario, "h150");
+  EXPECT_EQ(runs[7].seed, 2u);
+  EXPECT_EQ(runs[7].sets, (std::vector<std::string>{"trials=5", "calibration.teaching_w_nS=0.1"}));
+  std::set<std::string> hashes, dirs;
+  for (const auto& r : runs) hashes.insert(r.config_hash), dirs.insert(r.dir);
+  EXPECT_EQ(hashes.size(), 12u);  // every run resolves to another configuration
+  EXPECT_EQ(dirs.size(), 12u);
+
+  // The hash is the one of the config.yaml a plain `vorbench run` writes for the same options.
+  ASSERT_EQ(vorbench("run h150 --trials 5 --seed 2 --set calibration.teaching_w_nS=0.1 --no-plots "
+                     "--out " +
+                     dir("plain")),
+            0)
+      << slurp(dir("log.txt"));
+  EXPECT_EQ(fnv_hex(slurp(dir("plain/config.yaml"))), runs[7].config_hash);
+
+  // The manifest reads back to the same runs.
+  fs::create_directories(dir("sweep"));
+  const SweepManifest m = prepare_sweep(spec, scenarios(), dir("sweep"));
+  ASSERT_EQ(m.runs.size(), 12u);
+  EXPECT_EQ(m.keys, std::vector<std::string>{"calibration.teaching_w_nS"});
+  EXPECT_EQ(m.runs[7].sets, runs[7].sets);
+  EXPECT_EQ(m.runs[7].config_hash, runs[7].config_hash);
+  EXPECT_EQ(m.runs[11].swept[0].second, "0.3");
+}
+
+TEST_F(SweepTest, ZipsVaryTogetherAndSharedLastPartsKeepTheirFullKey) {
+  rewrite(dir("spec.yaml"),
+          "scenarios: [h30]\nseeds: {first: 5, count: 2}\n"
+          "grid:\n  calibration.teaching_w_nS: [0.1, 0.2]\n"
+          "zip:\n  network.vn.v_threshold_mV: [-50, -52]\n  network.pc.v_threshold_mV: [-50, "
+          "-51]\n");
+  const SweepSpec spec = load_sweep_spec(dir("spec.yaml"), scenarios());
+  const std::vector<SweepRun> runs = expand_sweep(spec, scenarios());
+  ASSERT_EQ(runs.size(), 8u);  // 2 grid values x 2 zip pairs x 2 seeds
+  EXPECT_EQ(runs[0].seed, 5u);
+  EXPECT_EQ(runs[1].seed, 6u);
+  EXPECT_EQ(
+      runs[2].dir,
+      "0002_h30_teaching_w_nS=0.1_network.vn.v_threshold_mV=-52_network.pc.v_threshold_mV=-51_"
+      "seed5");
+}
+
+TEST_F(SweepTest, BadSpecsNameTheFileLineKeyAndFix) {
+  struct Case {
+    const char* text;
+    const char* expect;
+  } cases[] = {
+      {"scenarios: [h30]\nseeds: [1]\ngrid:\n  calibration.teaching_w_nz: [1]\n", "spec.yaml:4"},
+      {"scenarios: [h30]\nseeds: [1]\ngrid:\n  calibration.teaching_w_nS: [0.1, -3]\n",
+       "calibration.teaching_w_nS"},
+      {"scenarios: [h30]\nseeds: [1]\nzip:\n  calibration.teaching_w_nS: [0.1, 0.2]\n"
+       "  calibration.pc_pf_gain_spread: [0.1]\n",
+       "Fix: give every zip key as many values"},
+      {"scenarios: [h31]\nseeds: [1]\n", "'h31' does not load"},
+      {"scenarios: [h30]\nseeds: [1, 1]\n", "given twice"},
+      {"scenarios: [h30]\nseeds: [1]\ngrid:\n  seed: [1, 2]\n", "seeds: gives the seeds"},
+      {"scenarios: [h30]\nseed: [1]\n", "did you mean 'seeds'"},
+  };
+  for (const auto& c : cases) {
+    rewrite(dir("spec.yaml"), c.text);
+    try {
+      load_sweep_spec(dir("spec.yaml"), scenarios());
+      ADD_FAILURE() << "accepted: " << c.text;
+    } catch (const ScenarioError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("spec.yaml"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST_F(SweepTest, ResumeSkipsCompleteRunsAndRerunsTheOthersToTheSameBytes) {
+  rewrite(dir("spec.yaml"), kSpec);
+  const std::string out = dir("sweep");
+  ASSERT_EQ(vorbench("sweep " + dir("spec.yaml") + " --out " + out + " --jobs 2"), 0)
+      << slurp(dir("log.txt"));
+  const SweepManifest m = read_manifest(out);
+  ASSERT_EQ(m.runs.size(), 12u);
+  for (const auto& r : m.runs)
+    EXPECT_EQ(sweep_run_state(sweep_run_dir(out, r)), SweepRunState::kDone) << r.dir;
+  const std::string first_csv = slurp(out + "/sweep.csv");
+  const std::string d1 = sweep_run_dir(out, m.runs[1]), d4 = sweep_run_dir(out, m.runs[4]),
+                    d9 = sweep_run_dir(out, m.runs[9]);
+  const std::string trials4 = slurp(d4 + "/trials.csv"), trials9 = slurp(d9 + "/trials.csv");
+  const std::string summary1 = slurp(d1 + "/summary.json");
+  const auto mtime1 = fs::last_write_time(d1 + "/summary.json");
+
+  // Run 4 killed mid-run (RUNNING back, no writer), run 9 never started, run 6 failed.
+  rewrite(d4 + "/RUNNING", slurp(d4 + "/summary.json"));
+  fs::remove_all(d9);
+  const std::string d6 = sweep_run_dir(out, m.runs[6]);
+  std::string s6 = slurp(d6 + "/summary.json");
+  s6.insert(s6.rfind('}'), ",\n  \"error\": \"injected\"\n");
+  rewrite(d6 + "/summary.json", s6);
+  ASSERT_EQ(vorbench("sweep status " + out), 0);
+  EXPECT_NE(slurp(dir("log.txt")).find("12 runs: done 9 running 0 failed 2 pending 1"),
+            std::string::npos)
+      << slurp(dir("log.txt"));
+  ASSERT_EQ(vorbench("sweep report " + out), 0) << slurp(dir("log.txt"));
+  const auto partial = csv(slurp(out + "/sweep.csv"));
+  EXPECT_EQ(partial[5][2], "failed");
+  EXPECT_EQ(partial[10][2], "pending");
+  EXPECT_EQ(partial[10][5], "");  // no metrics of a run that is not complete
+  EXPECT_NE(slurp(out + "/sweep.md").find("## Not complete (3)"), std::string::npos);
+
+  ASSERT_EQ(vorbench("sweep " + dir("spec.yaml") + " --out " + out + " --jobs 2"), 0)
+      << slurp(dir("log.txt"));
+  EXPECT_NE(slurp(dir("log.txt")).find("12 runs, 9 complete (skipped), 3 to run"),
+            std::string::npos)
+      << slurp(dir("log.txt"));
+  EXPECT_EQ(slurp(d1 + "/summary.json"), summary1);  // left as it was
+  EXPECT_EQ(fs::last_write_time(d1 + "/summary.json"), mtime1);
+  EXPECT_EQ(slurp(d4 + "/trials.csv"), trials4);  // same seed, same bytes
+  EXPECT_EQ(slurp(d9 + "/trials.csv"), trials9);
+  EXPECT_EQ(slurp(out + "/sweep.csv"), first_csv);
+
+  // Another SPEC into the same folder is refused, naming the manifest's line.
+  std::string other = kSpec;
+  other.replace(other.find("0.3]"), 4, "0.4]");
+  rewrite(dir("other.yaml"), other);
+  EXPECT_EQ(vorbench("sweep " + dir("other.yaml") + " --out " + out), 1);
+  EXPECT_NE(slurp(dir("log.txt")).find("manifest.tsv:6: holds another sweep"), std::string::npos)
+      << slurp(dir("log.txt"));
+}
+
+TEST_F(SweepTest, TheReportAgreesWithTheRunsSummaries) {
+  rewrite(dir("spec.yaml"), kSpec);
+  const std::string out = dir("sweep");
+  ASSERT_EQ(vorbench("sweep " + dir("spec.yaml") + " --out " + out + " --jobs 2"), 0)
+      << slurp(dir("log.txt"));
+  const SweepManifest m = read_manifest(out);
+  const auto rows = csv(slurp(out + "/sweep.csv"));
+  ASSERT_EQ(rows.size(), 13u);
+  EXPECT_EQ(rows[0][4], "calibration.teaching_w_nS");
+  double ratio_sum = 0;  // h150 at 0.2, over its two seeds
+  for (std::size_t i = 0; i < m.runs.size(); ++i) {
+    RunStatus status;
+    const RunSummary s = read_run_summary(sweep_run_dir(out, m.runs[i]), &status);
+    const auto& row = rows[i + 1];
+    EXPECT_EQ(row[1], s.scenario);
+    EXPECT_EQ(row[3], s.seed);
+    EXPECT_NEAR(std::stod(row[5]), s.first->mae_deg_s, 1e-6 * s.first->mae_deg_s);
+    EXPECT_NEAR(std::stod(row[8]), s.last->gain, 1e-8);
+    const double ratio = s.last->mae_deg_s / s.first->mae_deg_s;
+    EXPECT_NEAR(std::stod(row[7]), ratio, 1e-8);
+    if (s.scenario == "h150" && row[4] == "0.2") ratio_sum += ratio;
+  }
+  // sweep.md: 6 points (2 scenarios x 3 values) over 2 seeds; the mean of h150 at 0.2.
+  const std::string md = slurp(out + "/sweep.md");
+  char mean[64];
+  std::snprintf(mean, sizeof mean, "| h150 | 0.2 | 2 | %.3g +- ", ratio_sum / 2);
+  EXPECT_NE(md.find(mean), std::string::npos) << mean << "\n" << md;
+  EXPECT_NE(md.find("12 of 12 runs complete"), std::string::npos);
+  for (const char* png : {"sweep_mae_ratio.png", "sweep_gain_last.png", "sweep_cf_last_hz.png"})
+    EXPECT_EQ(slurp(out + "/" + png).rfind("\x89PNG", 0), 0u) << png;
+}
+
+TEST_F(SweepTest, ATaskRefusesARunWhoseConfigurationChangedSinceTheExpansion) {
+  fs::copy_file(std::string(VORBENCH_SOURCE_DIR) + "/scenarios/h30.yaml", dir("mine.yaml"));
+  rewrite(dir("spec.yaml"), "scenarios: [mine.yaml]\ntrials: 3\nseeds: [1]\n");
+  const std::string out = dir("sweep");
+  fs::create_directories(out);
+  const SweepSpec spec = load_sweep_spec(dir("spec.yaml"), scenarios());
+  prepare_sweep(spec, scenarios(), out);
+  std::string text = slurp(dir("mine.yaml"));
+  text.replace(text.find("peak_velocity_deg_s: 30"), 23, "peak_velocity_deg_s: 20");
+  rewrite(dir("mine.yaml"), text);
+  EXPECT_EQ(vorbench("sweep task " + out + " 0"), 1);
+  EXPECT_NE(slurp(dir("log.txt")).find("the manifest says"), std::string::npos)
+      << slurp(dir("log.txt"));
+  EXPECT_FALSE(fs::exists(out + "/runs/" + read_manifest(out).runs[0].dir + "/summary.json"));
+}
+
+TEST_F(SweepTest, SlurmArraySpecsAndDryRunScripts) {
+  EXPECT_EQ(slurm_array_spec({0, 1, 2, 3}, 0), "0-3");
+  EXPECT_EQ(slurm_array_spec({0, 1, 2, 3, 7, 9, 10, 11}, 2), "0-3,7,9-11%2");
+  EXPECT_EQ(slurm_array_spec({5}, 1), "5%1");
+  rewrite(dir("spec.yaml"),
+          std::string(kSpec) +
+              "slurm:\n  partition: short\n  mem: 1G\n  max_parallel: 3\n  extra: [--qos=low]\n");
+  ASSERT_EQ(vorbench("sweep " + dir("spec.yaml") + " --out " + dir("s") +
+                     " --executor slurm --dry-run --time 00:10:00 --account lab"),
+            0)
+      << slurp(dir("log.txt"));
+  const std::string array = slurp(dir("s/slurm/array.sbatch"));
+  for (const char* line :
+       {"#SBATCH --array=0-11%3\n", "#SBATCH --partition=short\n", "#SBATCH --mem=1G\n",
+        "#SBATCH --time=00:10:00\n", "#SBATCH --account=lab\n", "#SBATCH --qos=low\n",
+        " sweep task '", "\"$SLURM_ARRAY_TASK_ID\""})
+    EXPECT_NE(array.find(line), std::string::npos) << line << "\n" << array;
+  EXPECT_NE(slurp(dir("s/slurm/submit.sh")).find("--dependency=afterany:"), std::string::npos);
+  EXPECT_NE(slurp(dir("s/slurm/gather.sbatch")).find(" sweep report '"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir("s/slurm/jobs")));  // nothing submitted
+}
+
+}  // namespace
+}  // namespace vorbench::experiment
