@@ -210,6 +210,11 @@ SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_
     try {
       Scenario sc = load_scenario(spec.scenarios.front(), scenarios_dir, registry);
       apply_set(sc, key + "=" + value, registry, where);
+    } catch (const ScenarioError& e) {
+      // Its message without the "SOURCE: key 'KEY': " it starts with: this error names them.
+      const std::string m = e.what();
+      const std::size_t start = e.key().empty() ? std::string::npos : m.find("': ");
+      r.fail(at, where + key, start == std::string::npos ? m : m.substr(start + 3));
     } catch (const std::exception& e) {
       r.fail(at, where + key, e.what());
     }
