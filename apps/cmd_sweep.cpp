@@ -218,11 +218,16 @@ void print_queue(const std::string& dir) {
   int status = 0;
   if (on_path("squeue")) {
     const std::string out = shell("squeue -h -r -j " + ids + " -o '%i %T'", &status);
+    if (status != 0) {
+      std::printf("squeue: failed (is SLURM_CONF set?): %s\n",
+                  out.substr(0, out.find('\n')).c_str());
+      return;
+    }
     std::map<std::string, int> states;
     std::istringstream l(out);
     for (std::string id, state; l >> id >> state;) ++states[state];
     std::printf("squeue (jobs %s):", ids.c_str());
-    if (status != 0 || states.empty()) std::printf(" none queued or running");
+    if (states.empty()) std::printf(" none queued or running");
     for (const auto& [state, n] : states) std::printf(" %s %d", state.c_str(), n);
     std::printf("\n");
   }

@@ -205,7 +205,7 @@ def check_commands(root, binary):
                 if error or sub_help is None:
                     fail(rel, number, f"`{text}`: `vorbench {' '.join(path)} --help` failed")
                     continue
-            else:
+            elif "positionals:" not in sub_help.lower():  # a command with positionals takes others
                 fail(rel, number, f"`{text}`: `vorbench {sub} {words[1]}` is not a subcommand "
                      f"(not in `vorbench {sub} --help`)")
                 continue
