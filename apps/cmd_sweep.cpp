@@ -113,7 +113,8 @@ int run_local(const std::string& dir, const SweepManifest& m, const std::vector<
                  "[sweep] %zu/%zu runs finished (%zu failed), %zu running, %.1f s elapsed, %s\n",
                  finished, todo.size(), failed.size(), children.size(), t, eta.c_str());
   };
-  while (next < todo.size() || !children.empty()) {
+  // Until every run has ended, or (stopping) every running one has.
+  while ((!stopping && next < todo.size()) || !children.empty()) {
     if (stop_signal().load() && !stopping) {
       stopping = true;  // the children end their runs interrupted; nothing more starts
       for (const auto& c : children) ::kill(c.first, SIGTERM);

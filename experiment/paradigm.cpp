@@ -50,25 +50,9 @@ std::string beside(const std::string& paradigm_file, const std::string& path) {
 
 Paradigm load_paradigm(const std::string& path, const std::string& scenarios_dir,
                        const vorbench::ParamRegistry& registry) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec))
-    throw ScenarioError(path, 0, "",
-                        "no such paradigm file. Fix: check the path (e.g. "
-                        "paradigms/gain_down_up.yaml)");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::ParserException& e) {
-    throw ScenarioError(path, e.mark.line + 1, "",
-                        "YAML syntax error: " + e.msg + ". Fix: correct the syntax there");
-  } catch (const YAML::BadFile&) {
-    throw ScenarioError(path, 0, "", "cannot read the file. Fix: check its permissions");
-  }
+  const YAML::Node root =
+      load_yaml_map(path, "paradigm", "name, scenario, blocks", "paradigms/gain_down_up.yaml");
   const Reader r{path};
-  if (!root.IsMap())
-    throw ScenarioError(path, root.IsNull() ? 1 : root.Mark().line + 1, "",
-                        "a paradigm must be a map of keys (name, scenario, blocks). Fix: see "
-                        "paradigms/gain_down_up.yaml");
   r.check_keys(root, "", {std::begin(kTopKeys), std::end(kTopKeys)});
   for (const char* key : {"name", "scenario", "blocks"})
     if (!root[key])

@@ -111,24 +111,9 @@ std::string csv_number(double v) { return std::isfinite(v) ? vorbench::format_nu
 }  // namespace
 
 SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_dir) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec))
-    throw ScenarioError(path, 0, "",
-                        "no such sweep file. Fix: check the path (e.g. sweeps/example.yaml)");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::ParserException& e) {
-    throw ScenarioError(path, e.mark.line + 1, "",
-                        "YAML syntax error: " + e.msg + ". Fix: correct the syntax there");
-  } catch (const YAML::BadFile&) {
-    throw ScenarioError(path, 0, "", "cannot read the file. Fix: check its permissions");
-  }
+  const YAML::Node root =
+      load_yaml_map(path, "sweep", "scenarios, seeds, grid or zip", "sweeps/example.yaml");
   const Reader r{path};
-  if (!root.IsMap())
-    throw ScenarioError(path, root.IsNull() ? 1 : root.Mark().line + 1, "",
-                        "a sweep must be a map of keys (scenarios, seeds, grid or zip). Fix: see "
-                        "sweeps/example.yaml");
   r.check_keys(root, "", {std::begin(kTopKeys), std::end(kTopKeys)});
   for (const char* key : {"scenarios", "seeds"})
     if (!root[key])

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
@@ -106,5 +107,29 @@ struct Reader {
     }
   }
 };
+
+// Loads PATH, a YAML map of keys: a missing file, a syntax error or another kind of document is a
+// ScenarioError naming the file (and line) and the fix. `what` names the file's kind ("sweep"),
+// `keys` the keys it expects, `example` a file to look at.
+inline YAML::Node load_yaml_map(const std::string& path, const std::string& what,
+                                const std::string& keys, const std::string& example) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw ScenarioError(path, 0, "",
+                        "no such " + what + " file. Fix: check the path (e.g. " + example + ")");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(path, e.mark.line + 1, "",
+                        "YAML syntax error: " + e.msg + ". Fix: correct the syntax there");
+  } catch (const YAML::BadFile&) {
+    throw ScenarioError(path, 0, "", "cannot read the file. Fix: check its permissions");
+  }
+  if (!root.IsMap())
+    throw ScenarioError(path, root.IsNull() ? 1 : root.Mark().line + 1, "",
+                        "a " + what + " must be a map of keys (" + keys + "). Fix: see " + example);
+  return root;
+}
 
 }  // namespace vorbench::experiment

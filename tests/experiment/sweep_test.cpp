@@ -7,12 +7,16 @@
 #include "experiment/sweep.h"
 
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
+#include <thread>
 
 #include "engine/state_io.h"
 #include "tests/scratch_dir.h"
@@ -219,6 +223,48 @@ TEST_F(SweepTest, TheReportAgreesWithTheRunsSummaries) {
   EXPECT_NE(md.find("12 of 12 runs complete"), std::string::npos);
   for (const char* png : {"sweep_mae_ratio.png", "sweep_gain_last.png", "sweep_cf_last_hz.png"})
     EXPECT_EQ(slurp(out + "/" + png).rfind("\x89PNG", 0), 0u) << png;
+}
+
+TEST_F(SweepTest, AnInterruptedLocalSweepStopsItsRunsAndResumes) {
+  rewrite(dir("spec.yaml"), kSpec);
+  const std::string out = dir("sweep");
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string log = dir("interrupted.txt");
+    if (!std::freopen(log.c_str(), "w", stderr) || !std::freopen(log.c_str(), "a", stdout))
+      ::_exit(126);
+    ::execl(VORBENCH_BINARY, "vorbench", "sweep", dir("spec.yaml").c_str(), "--out", out.c_str(),
+            "--jobs", "1", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ASSERT_GT(pid, 0);
+  // SIGINT once the second run is being written.
+  const std::string second = out + "/runs/0001_h30_teaching_w_nS=0.1_seed2/RUNNING";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!fs::exists(second) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_TRUE(fs::exists(second)) << slurp(dir("interrupted.txt"));
+  ::kill(pid, SIGINT);
+  int status = 0;
+  pid_t done = 0;
+  while ((done = ::waitpid(pid, &status, WNOHANG)) == 0 &&
+         std::chrono::steady_clock::now() < deadline + std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (done == 0) ::kill(pid, SIGKILL), ::waitpid(pid, &status, 0);
+  ASSERT_EQ(done, pid) << "the sweep did not end after SIGINT";
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 128 + SIGINT) << slurp(dir("interrupted.txt"));
+  EXPECT_NE(slurp(dir("interrupted.txt")).find("to resume it"), std::string::npos);
+  ASSERT_EQ(vorbench("sweep status " + out), 0);
+  const std::string status_text = slurp(dir("log.txt"));
+  EXPECT_NE(status_text.find("running 0"), std::string::npos) << status_text;
+  EXPECT_EQ(status_text.find("pending 0"), std::string::npos) << status_text;  // not all started
+  ASSERT_EQ(vorbench("sweep " + dir("spec.yaml") + " --out " + out + " --jobs 2"), 0)
+      << slurp(dir("log.txt"));
+  ASSERT_EQ(vorbench("sweep status " + out), 0);
+  EXPECT_NE(slurp(dir("log.txt")).find("12 runs: done 12 running 0 failed 0 pending 0"),
+            std::string::npos)
+      << slurp(dir("log.txt"));
 }
 
 TEST_F(SweepTest, ATaskRefusesARunWhoseConfigurationChangedSinceTheExpansion) {
