@@ -25,16 +25,7 @@ class ParadigmCliTest : public test::ScratchDirTest {
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
   std::vector<std::vector<std::string>> csv(const std::string& path) const {
-    std::istringstream in(slurp(path));
-    std::vector<std::vector<std::string>> rows;
-    for (std::string line; std::getline(in, line);) {
-      std::vector<std::string> fields;
-      std::istringstream l(line);
-      for (std::string f; std::getline(l, f, ',');) fields.push_back(f);
-      if (!line.empty() && line.back() == ',') fields.emplace_back();
-      rows.push_back(fields);
-    }
-    return rows;
+    return csv_rows(slurp(path));
   }
   static bool is_png(const std::string& path) { return slurp(path).rfind("\x89PNG", 0) == 0; }
 };

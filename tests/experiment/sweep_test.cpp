@@ -40,16 +40,7 @@ class SweepTest : public test::ScratchDirTest {
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
   static std::vector<std::vector<std::string>> csv(const std::string& text) {
-    std::vector<std::vector<std::string>> rows;
-    std::istringstream in(text);
-    for (std::string line; std::getline(in, line);) {
-      std::vector<std::string> fields;
-      std::istringstream l(line);
-      for (std::string f; std::getline(l, f, ',');) fields.push_back(f);
-      if (!line.empty() && line.back() == ',') fields.emplace_back();
-      rows.push_back(fields);
-    }
-    return rows;
+    return csv_rows(text);
   }
   static std::string fnv_hex(const std::string& text) {
     char buf[17];
