@@ -172,13 +172,9 @@ std::string signal_name(int signal) {
   return "signal " + std::to_string(signal);
 }
 
-PreparedRun prepare_run(const RunOptions& o) {
-  PreparedRun p;
-  p.config = std::make_unique<ExperimentConfig>();
-  p.registry = std::make_unique<ParamRegistry>(make_registry(p.config.get()));
-  const ParamRegistry& registry = *p.registry;
-  Scenario& sc = p.scenario;
-  sc = load_scenario(o.scenario, o.scenarios_dir, registry);
+Scenario resolve_scenario(const RunOptions& o, ExperimentConfig* config,
+                          const ParamRegistry& registry) {
+  Scenario sc = load_scenario(o.scenario, o.scenarios_dir, registry);
   for (const auto& s : o.sets) apply_set(sc, s, registry);
   if (o.trials) apply_set(sc, "trials=" + std::to_string(*o.trials), registry, "--trials");
   if (o.seed) apply_set(sc, "seed=" + std::to_string(*o.seed), registry, "--seed");
@@ -186,22 +182,13 @@ PreparedRun prepare_run(const RunOptions& o) {
   if (!o.load_state.empty()) apply_set(sc, "load_state=" + o.load_state, registry, "--load-state");
   if (!o.model.empty()) apply_set(sc, "model=" + o.model, registry, "--model");
   apply_overrides(sc, registry);
-  p.config->validate();
+  config->validate();
   check_backend(sc, backend_names());  // before the run directory is touched
   if (!(o.peak_scale > 0 && o.peak_scale <= 1)) {
     throw std::invalid_argument("--peak-scale " + format_number(o.peak_scale) +
                                 ": must be in (0, 1]. Fix: e.g. --peak-scale 0.2 for a dry run");
   }
   if (o.peak_scale != 1.0) scale_motion(&sc, o.peak_scale);
-  // On a robot, the motion is checked against the robot's profile before anything moves.
-  if (sc.backend == "yarp") {
-    const std::string profile_file =
-        o.robot_profile.empty() ? (fs::path(o.source_dir) / "robots" / "icub.yaml").string()
-                                : o.robot_profile;
-    const RobotProfile profile = load_robot_profile(profile_file);
-    check_motion_against_profile(profile, sc.motion(), sc.file.empty() ? sc.name : sc.file);
-    p.robot_profile_file = profile_file;
-  }
   if (!sc.model.empty()) {
     const std::string at = sc.model_file.empty() ? sc.file : sc.model_file;
     if (sc.backend != "sim")
@@ -214,6 +201,24 @@ PreparedRun prepare_run(const RunOptions& o) {
                           "the head model '" + sc.model +
                               "' does not exist. Fix: build one with `vorbench model build "
                               "--urdf URDF --out DIR` and give DIR/NAME.xml");
+  }
+  return sc;
+}
+
+PreparedRun prepare_run(const RunOptions& o) {
+  PreparedRun p;
+  p.config = std::make_unique<ExperimentConfig>();
+  p.registry = std::make_unique<ParamRegistry>(make_registry(p.config.get()));
+  Scenario& sc = p.scenario;
+  sc = resolve_scenario(o, p.config.get(), *p.registry);
+  // On a robot, the motion is checked against the robot's profile before anything moves.
+  if (sc.backend == "yarp") {
+    const std::string profile_file =
+        o.robot_profile.empty() ? (fs::path(o.source_dir) / "robots" / "icub.yaml").string()
+                                : o.robot_profile;
+    const RobotProfile profile = load_robot_profile(profile_file);
+    check_motion_against_profile(profile, sc.motion(), sc.file.empty() ? sc.name : sc.file);
+    p.robot_profile_file = profile_file;
   }
   // A saved state is read and checked against this run's structure before the run directory
   // is touched: a refused state leaves nothing behind.
