@@ -396,6 +396,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
       const auto pct = loop.supervisor_log().percent_at_level();
       summary.contingency_percent->assign(pct.begin(), pct.end());
       summary.steps_within_rt_bounds = loop.supervisor_log().fraction_within_bounds();
+      summary.rtgap_ms = loop.effective_supervisor().rtgap_ms;
     }
     if (slips) summary.slip_flow_deg_s = SlipFlow{result.slip_flow_first, result.slip_flow_last};
     summary.error_source = o.error_source;

@@ -403,6 +403,7 @@ std::string summary_json(const RunSummary& s) {
   if (s.error_source) key("error_source") << json_string(*s.error_source);
   if (s.steps_within_rt_bounds)
     key("steps_within_rt_bounds") << json_number(*s.steps_within_rt_bounds);
+  if (s.rtgap_ms) key("rtgap_ms") << json_number(*s.rtgap_ms);
   if (s.overrides) {
     key("overrides") << "{";
     for (std::size_t i = 0; i < s.overrides->size(); ++i)
@@ -621,6 +622,7 @@ RunSummary read_summary(const std::string& path) {
     if (root["error_source"]) s.error_source = in.string(root["error_source"], "error_source");
     s.steps_within_rt_bounds = optional("steps_within_rt_bounds", "a fraction in [0, 1] or null",
                                         [](double v) { return v >= 0 && v <= 1; });
+    s.rtgap_ms = optional("rtgap_ms", "> 0 (ms) or null", positive);
     if (const YAML::Node n = root["overrides"]) {
       in.object(n, "overrides");
       s.overrides.emplace();

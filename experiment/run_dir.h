@@ -130,6 +130,8 @@ struct RunSummary {
   std::optional<SlipFlow> slip_flow_deg_s;
   std::optional<std::string> error_source;
   std::optional<double> steps_within_rt_bounds;
+  // The bound on ST_net - RT the RT supervisor applied (realtime runs; VorLoop::effective_supervisor).
+  std::optional<double> rtgap_ms;
   std::optional<std::vector<std::pair<std::string, std::string>>> overrides;  // key, value
   std::optional<ImportedFrom> imported_from;
   std::optional<StateProvenance> state;

@@ -13,7 +13,7 @@ spikes_last.csv, weights_{pfpc,mfvn}_{start,end}.npy[, realtime.csv]} and writes
   weights.png      PF-PC and MF-VN weight maps at the start and the end, in nS (Fig. 5)
   activity.png     spike rasters (MF, GC, IO, PC, VN) and analog head velocity, error and
                    cerebellar output of the first and the last trial (Fig. 4)
-  realtime.png     speed, ST_net - RT with the [0, 85] ms band, contingency level (Fig. 7);
+  realtime.png     speed, ST_net - RT with the [0, rtgap] ms band, contingency level (Fig. 7);
                    only when realtime.csv exists
 Every input is checked before any figure is written; a missing or truncated file is an error
 naming it (exit status 2).
@@ -31,7 +31,10 @@ plt = None  # matplotlib.pyplot, imported by main() once the inputs are known to
 
 AGONIST_COLOUR = "tab:blue"
 ANTAGONIST_COLOUR = "tab:red"
-RT_BAND_MS = (0.0, 85.0)  # the network may run ahead of the robot by at most 85 ms (eq. 29)
+# The network may run ahead of the robot by at most rtgap: summary.json's rtgap_ms (the paper's
+# 85 ms with its stimulus-driven inputs, the technological delay with the sensed ones); runs
+# written before it was recorded had 85 ms.
+RT_GAP_DEFAULT_MS = 85.0
 
 
 def describe(summary):
@@ -261,18 +264,21 @@ def realtime_figure(run):
     """Speed, ST_net - RT and the contingency level over the wall clock (realtime runs). Returns
     the figure."""
     rt, summary = run["realtime"], run["summary"]
+    gap = summary.get("rtgap_ms") or RT_GAP_DEFAULT_MS
+    band = (0.0, gap)
+    band_text = f"[0, {vr.significant(gap)}] ms"
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
     axes[0].plot(rt["wall_s"], rt["speed"], color="black", lw=1, label="speed")
     axes[0].axhline(1.0, color="grey", lw=0.6, ls="--", label="real time (1)")
     axes[0].legend(loc="upper right", fontsize=8)
     axes[0].set_ylabel("speed (simulated / wall time)")
-    axes[1].axhspan(*RT_BAND_MS, color="tab:green", alpha=0.15, label="allowed [0, 85] ms")
+    axes[1].axhspan(*band, color="tab:green", alpha=0.15, label="allowed " + band_text)
     axes[1].plot(rt["wall_s"], rt["st_net_minus_rt_ms"], color="tab:blue", lw=1,
                  label="ST_net - RT")
     axes[1].set_ylabel("ST_net - RT (ms)")
-    inside = np.mean((rt["st_net_minus_rt_ms"] >= RT_BAND_MS[0])
-                     & (rt["st_net_minus_rt_ms"] <= RT_BAND_MS[1])) * 100.0
-    axes[1].set_title(f"{vr.significant(inside)}% of samples within [0, 85] ms", fontsize=9)
+    inside = np.mean((rt["st_net_minus_rt_ms"] >= band[0])
+                     & (rt["st_net_minus_rt_ms"] <= band[1])) * 100.0
+    axes[1].set_title(f"{vr.significant(inside)}% of samples within {band_text}", fontsize=9)
     axes[1].legend(loc="upper right", fontsize=8)
     axes[2].step(rt["wall_s"], rt["level"], where="post", color="tab:red", lw=1)
     axes[2].set_ylabel("contingency level")
