@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -499,13 +500,13 @@ RunResult run_sweep_task(const std::string& sweep_dir, int index, const RunOptio
   return run_scenario(o, progress);
 }
 
-int write_sweep_csv(const std::string& sweep_dir) {
+std::string sweep_csv(const std::string& sweep_dir, int* complete_runs) {
   const SweepManifest m = read_manifest(sweep_dir);
   std::ostringstream os;
-  os << "index,scenario,status,seed";
+  for (const char* c : kSweepCsvFirst) os << (c == kSweepCsvFirst[0] ? "" : ",") << c;
   for (const auto& k : m.keys) os << ',' << k;
-  os << ",mae_first_deg_s,mae_last_deg_s,mae_ratio,gain_last,phase_last_deg,cf_first_hz,"
-        "cf_last_hz,config_hash,run_dir\n";
+  for (const char* c : kSweepCsvMetrics) os << ',' << c;
+  os << ",config_hash,run_dir\n";
   int complete = 0;
   for (const auto& run : m.runs) {
     const std::string dir = sweep_run_dir(sweep_dir, run);
@@ -533,7 +534,87 @@ int write_sweep_csv(const std::string& sweep_dir) {
     }
     os << ',' << run.config_hash << ',' << run.dir << '\n';
   }
-  write_file_atomically((fs::path(sweep_dir) / kCsv).string(), os.str());
+  if (complete_runs) *complete_runs = complete;
+  return os.str();
+}
+
+SweepTable parse_sweep_csv(const std::string& text, const std::string& path,
+                           const SweepManifest& manifest) {
+  const std::string fix = ". Fix: write it again with `vorbench sweep report`";
+  std::vector<std::string> header(std::begin(kSweepCsvFirst), std::end(kSweepCsvFirst));
+  header.insert(header.end(), manifest.keys.begin(), manifest.keys.end());
+  header.insert(header.end(), std::begin(kSweepCsvMetrics), std::end(kSweepCsvMetrics));
+  header.push_back("config_hash");
+  header.push_back("run_dir");
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line) || split(line, ',') != header)
+    throw RunFileError(path, 1,
+                       "is not the header of this sweep's sweep.csv (its manifest's keys)" + fix);
+  SweepTable table;
+  table.keys = manifest.keys;
+  const std::size_t first_metric = 4 + manifest.keys.size();
+  int n = 1;
+  for (; std::getline(in, line); ++n) {
+    if (in.eof() && !text.empty() && text.back() != '\n')
+      throw RunFileError(path, n + 1, "truncated: the last line has no line end" + fix);
+    const std::vector<std::string> f = split(line, ',');
+    const std::size_t i = table.rows.size();
+    if (i >= manifest.runs.size())
+      throw RunFileError(path, n + 1, "has more rows than the manifest has runs" + fix);
+    const SweepRun& run = manifest.runs[i];
+    const auto bad = [&](const std::string& what) {
+      return RunFileError(path, n + 1, what + " (manifest line " + std::to_string(i) + ")" + fix);
+    };
+    if (f.size() != header.size())
+      throw bad("has " + std::to_string(f.size()) + " fields, the header " +
+                std::to_string(header.size()));
+    if (f[0] != std::to_string(i) || f.back() != run.dir || f[3] != std::to_string(run.seed))
+      throw bad("does not match the manifest (index, seed or run_dir)");
+    SweepRow row;
+    row.index = static_cast<int>(i);
+    row.scenario = f[1];
+    row.status = f[2];
+    bool known = false;
+    for (auto s : {SweepRunState::kDone, SweepRunState::kRunning, SweepRunState::kFailed,
+                   SweepRunState::kPending})
+      known = known || row.status == sweep_run_state_name(s);
+    if (!known) throw bad("status '" + row.status + "' is not done, running, failed or pending");
+    row.seed = run.seed;
+    row.swept.assign(f.begin() + 4, f.begin() + static_cast<std::ptrdiff_t>(first_metric));
+    for (int k = 0; k < kSweepCsvMetricCount; ++k) {
+      const std::string& v = f[first_metric + static_cast<std::size_t>(k)];
+      row.metrics[k] = NAN;
+      if (v.empty()) continue;
+      char* end = nullptr;
+      row.metrics[k] = std::strtod(v.c_str(), &end);
+      if (end != v.c_str() + v.size())
+        throw bad(std::string(kSweepCsvMetrics[k]) + " '" + v + "' is not a number");
+    }
+    row.config_hash = f[f.size() - 2];
+    row.run_dir = f.back();
+    table.rows.push_back(std::move(row));
+  }
+  if (table.rows.size() != manifest.runs.size())
+    throw RunFileError(path, n,
+                       "has " + std::to_string(table.rows.size()) + " rows, the manifest " +
+                           std::to_string(manifest.runs.size()) + " runs" + fix);
+  return table;
+}
+
+SweepTable read_sweep_table(const std::string& sweep_dir, bool fresh) {
+  const SweepManifest m = read_manifest(sweep_dir);
+  const fs::path path = fs::path(sweep_dir) / kCsv;
+  if (fresh || !fs::exists(path)) return parse_sweep_csv(sweep_csv(sweep_dir), path.string(), m);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw RunFileError(path.string(), 0, "cannot be opened");
+  return parse_sweep_csv(std::string((std::istreambuf_iterator<char>(in)), {}), path.string(), m);
+}
+
+int write_sweep_csv(const std::string& sweep_dir) {
+  int complete = 0;
+  const std::string text = sweep_csv(sweep_dir, &complete);
+  write_file_atomically((fs::path(sweep_dir) / kCsv).string(), text);
   return complete;
 }
 

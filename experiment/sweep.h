@@ -94,6 +94,43 @@ std::string sweep_run_dir(const std::string& sweep_dir, const SweepRun& run);
 RunResult run_sweep_task(const std::string& sweep_dir, int index, const RunOptions& base,
                          const ProgressFn& progress);
 
+// sweep.csv's columns, in order: these, the swept keys, then kSweepCsvMetrics, config_hash,
+// run_dir.
+inline constexpr const char* kSweepCsvFirst[] = {"index", "scenario", "status", "seed"};
+inline constexpr const char* kSweepCsvMetrics[] = {
+    "mae_first_deg_s", "mae_last_deg_s", "mae_ratio", "gain_last",
+    "phase_last_deg",  "cf_first_hz",    "cf_last_hz"};
+inline constexpr int kSweepCsvMetricCount = 7;
+
+// One row of sweep.csv.
+struct SweepRow {
+  int index = 0;
+  std::string scenario;
+  std::string status;  // sweep_run_state_name: done, running, failed, pending
+  std::uint64_t seed = 0;
+  std::vector<std::string> swept;             // the swept values, in the order of SweepTable::keys
+  double metrics[kSweepCsvMetricCount] = {};  // kSweepCsvMetrics; NaN where the field is empty
+  std::string config_hash, run_dir;
+};
+struct SweepTable {
+  std::vector<std::string> keys;  // the swept keys
+  std::vector<SweepRow> rows;
+};
+
+// sweep.csv's text as `vorbench sweep report` writes it, from the manifest and the run
+// directories as they are now (write_sweep_csv writes this text). *complete: the complete runs.
+std::string sweep_csv(const std::string& sweep_dir, int* complete = nullptr);
+
+// Parses sweep.csv's TEXT (named PATH in errors) against SWEEP's manifest: the header its keys
+// give, a row per manifest line with its index and run directory, a state name, numbers. Throws
+// RunFileError naming PATH and the line.
+SweepTable parse_sweep_csv(const std::string& text, const std::string& path,
+                           const SweepManifest& manifest);
+
+// SWEEP/sweep.csv as the last report wrote it; when it is absent (or `fresh`), the table the
+// report would write now (sweep_csv), parsed the same way.
+SweepTable read_sweep_table(const std::string& sweep_dir, bool fresh = false);
+
 // Writes SWEEP/sweep.csv: one row per manifest line: index, scenario, status, seed, the swept
 // keys, then (complete runs only; empty otherwise) mae_first_deg_s, mae_last_deg_s, mae_ratio,
 // gain_last, phase_last_deg, cf_first_hz, cf_last_hz, config_hash, run_dir. Only what the runs

@@ -8,6 +8,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cstdlib>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -23,6 +24,7 @@
 #include "experiment/run_dir.h"
 #include "experiment/scenario.h"
 #include "experiment/stepped_run.h"
+#include "experiment/sweep.h"
 #if VORBENCH_WITH_SIM
 #include "sim/sim_backend.h"
 #endif
@@ -299,6 +301,72 @@ py::array mfvn_view(const Network& n, py::handle owner) {
   return double_view(m.mf_weights(0), {m.n_mf(), m.n_vn()}, {1, m.n_mf()}, owner);
 }
 
+// A sweep's manifest (experiment/sweep.h) as a list of dicts, one per line.
+py::list sweep_manifest(const std::string& sweep_dir) {
+  const experiment::SweepManifest m = experiment::read_manifest(sweep_dir);
+  py::list lines;
+  for (const auto& run : m.runs) {
+    py::dict d;
+    d["index"] = run.index;
+    d["scenario"] = run.scenario;
+    d["seed"] = run.seed;
+    py::dict swept;
+    for (const auto& [key, value] : run.swept) swept[py::str(key)] = value;
+    d["swept"] = swept;
+    d["sets"] = run.sets;
+    d["config_hash"] = run.config_hash;
+    d["run_dir"] = run.dir;
+    lines.append(d);
+  }
+  return lines;
+}
+
+// A column of strings as a numpy array of floats when every value is a number, else of str.
+py::object text_column(const std::vector<std::string>& values) {
+  std::vector<double> numbers;
+  for (const auto& v : values) {
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    if (v.empty() || end != v.c_str() + v.size()) return py::array(py::cast(values));
+    numbers.push_back(x);
+  }
+  return owned_array(std::move(numbers));
+}
+
+// sweep.csv (experiment/sweep.h's reader; built from the runs when absent or `fresh`) as
+// {column: array}, in the file's column order.
+py::dict sweep_table_columns(const std::string& sweep_dir, bool fresh) {
+  const experiment::SweepTable t = experiment::read_sweep_table(sweep_dir, fresh);
+  std::vector<std::int64_t> index;
+  std::vector<std::uint64_t> seed;
+  std::vector<std::string> scenario, status, hash, run_dir;
+  std::vector<std::vector<std::string>> swept(t.keys.size());
+  std::vector<std::vector<double>> metrics(experiment::kSweepCsvMetricCount);
+  for (const auto& r : t.rows) {
+    index.push_back(r.index);
+    scenario.push_back(r.scenario);
+    status.push_back(r.status);
+    seed.push_back(r.seed);
+    for (std::size_t k = 0; k < t.keys.size(); ++k) swept[k].push_back(r.swept[k]);
+    for (int k = 0; k < experiment::kSweepCsvMetricCount; ++k)
+      metrics[static_cast<std::size_t>(k)].push_back(r.metrics[k]);
+    hash.push_back(r.config_hash);
+    run_dir.push_back(r.run_dir);
+  }
+  py::dict d;
+  d["index"] = owned_array(std::move(index));
+  d["scenario"] = py::array(py::cast(scenario));
+  d["status"] = py::array(py::cast(status));
+  d["seed"] = owned_array(std::move(seed));
+  for (std::size_t k = 0; k < t.keys.size(); ++k) d[py::str(t.keys[k])] = text_column(swept[k]);
+  for (int k = 0; k < experiment::kSweepCsvMetricCount; ++k)
+    d[experiment::kSweepCsvMetrics[k]] =
+        owned_array(std::move(metrics[static_cast<std::size_t>(k)]));
+  d["config_hash"] = py::array(py::cast(hash));
+  d["run_dir"] = py::array(py::cast(run_dir));
+  return d;
+}
+
 }  // namespace
 }  // namespace vorbench::python
 
@@ -413,6 +481,24 @@ PYBIND11_MODULE(_core, m) {
   m.def("read_config", &read_config, py::arg("path"), py::arg("sets") = std::vector<std::string>{},
         "a scenario or config.yaml as the run resolves it: its keys and every parameter");
   m.def("backend_names", &ex::backend_names);
+  m.def("read_sweep_manifest", &sweep_manifest, py::arg("sweep_dir"),
+        "a sweep folder's manifest.tsv as a list of dicts, one per line");
+  m.def(
+      "sweep_run_states",
+      [](const std::string& sweep_dir) {
+        const ex::SweepManifest m = ex::read_manifest(sweep_dir);
+        std::vector<std::string> states;
+        for (const auto& run : m.runs)
+          states.emplace_back(
+              ex::sweep_run_state_name(ex::sweep_run_state(ex::sweep_run_dir(sweep_dir, run))));
+        return states;
+      },
+      py::arg("sweep_dir"), "each manifest line's state (done, running, failed, pending)");
+  m.def("read_sweep_table", &sweep_table_columns, py::arg("sweep_dir"), py::arg("fresh") = false,
+        "sweep.csv as {column: array} (built from the runs when absent, or fresh=True)");
+  m.def(
+      "sweep_csv", [](const std::string& sweep_dir) { return ex::sweep_csv(sweep_dir); },
+      py::arg("sweep_dir"), "the text `vorbench sweep report` writes into sweep.csv now");
 
   // The engine.
   py::class_<PyNetwork>(m, "Network")

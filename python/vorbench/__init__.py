@@ -23,7 +23,7 @@ from . import _core
 from ._core import RunFileError, ScenarioError, StateFileError  # noqa: F401 (the errors)
 from ._paths import SOURCE_DIR
 
-__all__ = ["Run", "Batch", "Experiment", "Network", "RunFileError", "ScenarioError",
+__all__ = ["Run", "Batch", "Sweep", "Experiment", "Network", "RunFileError", "ScenarioError",
            "StateFileError", "SCENARIOS_DIR", "figures"]
 
 SCENARIOS_DIR = os.path.join(SOURCE_DIR, "scenarios")
@@ -179,6 +179,50 @@ class Batch:
             rows["cf_first_hz"].append(number(first, "cf_rate_hz"))
             rows["cf_last_hz"].append(number(last, "cf_rate_hz"))
         return _table({k: np.array(v) for k, v in rows.items()})
+
+
+class Sweep:
+    """A sweep folder (`vorbench sweep`, docs/sweeps.md), read with the program's readers
+    (experiment/sweep.h): manifest.tsv, the runs' states, sweep.csv and the run directories."""
+
+    STATES = ("done", "running", "failed", "pending")
+
+    def __init__(self, path):
+        self.path = os.fspath(path)
+        self.manifest = _core.read_sweep_manifest(self.path)  # checks it, file and line
+
+    def __repr__(self):
+        return f"Sweep({self.path!r}: {len(self.manifest)} runs)"
+
+    def __len__(self):
+        return len(self.manifest)
+
+    @property
+    def keys(self):
+        """The swept keys, in the manifest's column order."""
+        return list(self.manifest[0]["swept"]) if self.manifest else []
+
+    def states(self):
+        """Each manifest line's state now: done, running, failed or pending."""
+        return _core.sweep_run_states(self.path)
+
+    def status(self):
+        """The runs counted by state, as `vorbench sweep status` counts them:
+        {"done": n, "running": n, "failed": n, "pending": n}."""
+        states = self.states()
+        return {state: states.count(state) for state in self.STATES}
+
+    def table(self, fresh=False):
+        """sweep.csv, one row per run (index, scenario, status, seed, the swept keys, the first
+        and last MAE, the ratio, the last gain and phase, the first and last CF rate,
+        config_hash, run_dir). Without sweep.csv (or with fresh=True) the rows
+        `vorbench sweep report` would write now, from the runs' summaries."""
+        return _table(_core.read_sweep_table(self.path, bool(fresh)))
+
+    def run(self, index):
+        """Manifest line `index`'s run directory as a Run."""
+        line = self.manifest[index]
+        return Run(os.path.join(self.path, "runs", line["run_dir"]))
 
 
 class Network:
