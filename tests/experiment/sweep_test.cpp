@@ -206,6 +206,28 @@ TEST_F(SweepTest, TheReportAgreesWithTheRunsSummaries) {
     EXPECT_NEAR(std::stod(row[7]), ratio, 1e-8);
     if (s.scenario == "h150" && row[4] == "0.2") ratio_sum += ratio;
   }
+  // The reader of sweep.csv (what the Python package's Sweep.table() gives) gives the file's
+  // fields; the text the report writes is the file's bytes; a file cut short names its line.
+  const SweepTable table = read_sweep_table(out);
+  ASSERT_EQ(table.rows.size(), m.runs.size());
+  for (std::size_t i = 0; i < m.runs.size(); ++i) {
+    const auto& row = rows[i + 1];
+    EXPECT_EQ(table.rows[i].status, row[2]);
+    EXPECT_EQ(table.rows[i].swept, std::vector<std::string>{row[4]});
+    for (int k = 0; k < kSweepCsvMetricCount; ++k)
+      EXPECT_EQ(table.rows[i].metrics[k], std::stod(row[5 + static_cast<std::size_t>(k)]));
+    EXPECT_EQ(table.rows[i].run_dir, m.runs[i].dir);
+  }
+  EXPECT_EQ(sweep_csv(out), slurp(out + "/sweep.csv"));
+  const std::string text = slurp(out + "/sweep.csv");
+  try {
+    parse_sweep_csv(text.substr(0, text.rfind('\n', text.size() - 2) + 1), "cut.csv", m);
+    ADD_FAILURE() << "a sweep.csv without its last row was read";
+  } catch (const RunFileError& e) {
+    EXPECT_EQ(e.line(), 12) << e.what();
+    EXPECT_NE(std::string(e.what()).find("has 11 rows, the manifest 12 runs"), std::string::npos)
+        << e.what();
+  }
   // sweep.md: 6 points (2 scenarios x 3 values) over 2 seeds; the mean of h150 at 0.2.
   const std::string md = slurp(out + "/sweep.md");
   char mean[64];
