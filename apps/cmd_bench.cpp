@@ -11,6 +11,7 @@
 // and the time at each contingency level, and, last, `steps_within_bounds_percent: Z`.
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -37,7 +38,8 @@ struct BenchOptions {
   std::uint64_t seed = 1;
   double dt_ms = 0.0;  // 0: the network's default
   int repeat = 5;
-  std::vector<std::string> sets;  // --set KEY=VALUE, applied to the NetworkParams in order
+  double max_spread_percent = 20.0;  // passes further apart than this: no headline figure
+  std::vector<std::string> sets;     // --set KEY=VALUE, applied to the NetworkParams in order
   // --realtime: the RT supervisor benchmark.
   bool realtime = false;
   int trials = 3;
@@ -73,6 +75,7 @@ struct BenchPass {
   double wall_s = 0, cpu_s = 0;
   vorbench::ComponentTimes times;
   double mean_pfpc_nS = 0, mean_mfvn_nS = 0;
+  int pc_substeps = 0, io_substeps = 0, vn_substeps = 0;  // fast-path sub-steps per step
 };
 
 // One pass of the benchmark over a fresh network. With `profile` the network times each
@@ -103,6 +106,9 @@ BenchPass run_engine_pass(const BenchOptions& o, const vorbench::NetworkParams& 
   r.times = net.component_times();
   r.mean_pfpc_nS = net.pfpc().mean_weight();
   r.mean_mfvn_nS = net.mfvn().mean_weight();
+  r.pc_substeps = net.pc().substep_count();
+  r.io_substeps = net.io().substep_count();
+  r.vn_substeps = net.vn().substep_count();
   return r;
 }
 
@@ -132,11 +138,13 @@ void run_engine_bench(const BenchOptions& o) {
   const BenchPass& timed = passes[best];
   const long long mf = timed.mf, gc = timed.gc, pc = timed.pc, io = timed.io, vn = timed.vn;
   const double wall_s = timed.wall_s;
-  const vorbench::NetworkParams& p = params;
+  const vorbench::NetworkParams p = params.scaled();  // the sizes in effect at network.scale
   const double T = o.seconds;
-  std::printf("network: %d MF, %d GC, %d PC, %d IO, %d VN; dt %.3g ms; %.0f s simulated\n",
-              p.mf.fibres, p.gc.cells, 2 * p.cells_per_group, 2 * p.cells_per_group,
-              2 * p.cells_per_group, p.dt_ms, T);
+  std::printf(
+      "network: x%d, %d MF, %d GC (%d per state), %d PC, %d IO, %d VN; dt %.3g ms; %.0f s "
+      "simulated\n",
+      p.scale, p.mf.fibres, p.gc.cells, p.gc.active_per_state, 2 * p.cells_per_group,
+      2 * p.cells_per_group, 2 * p.cells_per_group, p.dt_ms, T);
   std::printf("rates (Hz per cell): MF %.2f  GC %.2f  PC %.2f  IO %.2f  VN %.2f\n",
               mf / T / p.mf.fibres, gc / T / p.gc.cells, pc / T / (2 * p.cells_per_group),
               io / T / (2 * p.cells_per_group), vn / T / (2 * p.cells_per_group));
@@ -170,8 +178,37 @@ void run_engine_bench(const BenchOptions& o) {
   // PC and VN (AMPA, NMDA), each PC spike its VN.
   const double deliveries = static_cast<double>(gc) * 2 * p.cells_per_group +
                             static_cast<double>(mf) * 2 * p.cells_per_group + 3.0 * io + pc;
+  // Cell sub-steps: every PC, IO and VN cell takes its layer's fast-path sub-steps in each step
+  // (cells near a spike take more; those are not counted).
+  const double steps = std::round(T * 1000.0 / p.dt_ms);
+  const double cells = 2.0 * p.cells_per_group;
+  const double substeps =
+      steps * cells * (timed.pc_substeps + timed.io_substeps + timed.vn_substeps);
   std::printf("synaptic deliveries: %.4g (%.2f ns each, all work included)\n", deliveries,
               wall_s * 1e9 / deliveries);
+  std::printf(
+      "cell sub-steps: %.4g (PC %d, IO %d, VN %d per cell and step; %.2f ns each, all "
+      "work included)\n",
+      substeps, timed.pc_substeps, timed.io_substeps, timed.vn_substeps, wall_s * 1e9 / substeps);
+  std::printf("ns per counted unit (deliveries + sub-steps): wall %.2f, cpu %.2f\n",
+              wall_s * 1e9 / (deliveries + substeps),
+              passes[best_cpu].cpu_s * 1e9 / (deliveries + substeps));
+  // The headline only from passes that agree: a pass far slower than the shortest says the
+  // machine's speed changed under the benchmark, and the shortest is then no measurement.
+  double slowest = 0;
+  for (const auto& pass : passes) slowest = std::max(slowest, pass.wall_s);
+  const double spread_percent = 100.0 * (slowest / wall_s - 1.0);
+  std::printf("spread of the passes' wall: %.1f%% (slowest / shortest - 1; at most %.0f%%)\n",
+              spread_percent, o.max_spread_percent);
+  if (spread_percent > o.max_spread_percent) {
+    std::printf("NO HEADLINE: the passes disagree by %.1f%%, more than %.0f%%\n", spread_percent,
+                o.max_spread_percent);
+    throw std::runtime_error(
+        "bench: the passes' wall times disagree by " + std::to_string(spread_percent) +
+        "% (more than --max-spread " + std::to_string(o.max_spread_percent) +
+        "%), so there is no realtime_factor; the machine's speed changed during the run (see the "
+        "load average). Fix: run again on a quieter machine");
+  }
   std::printf("cpu_realtime_factor: %.2f\n", T / passes[best_cpu].cpu_s);
   std::printf("realtime_factor: %.2f\n", T / wall_s);
 }
@@ -240,6 +277,10 @@ const vorbench::app::CommandRegistration kBench{
       cmd->add_option("--seed", opts->seed, "random seed");
       cmd->add_option("--repeat", opts->repeat, "unprofiled passes; the shortest gives the factor")
           ->check(CLI::Range(1, 100));
+      cmd->add_option("--max-spread", opts->max_spread_percent,
+                      "percent: passes whose wall times differ by more (slowest / shortest - 1) "
+                      "give no realtime_factor and a non-zero exit")
+          ->check(CLI::NonNegativeNumber);
       cmd->add_option("--dt-ms", opts->dt_ms,
                       "time-driven step of PC, IO and VN, ms (default: the network's)")
           ->check(positive_number());

@@ -79,6 +79,10 @@ void NetworkParams::register_params(ParamRegistry& r) {
   r.add("network.cells_per_group", &cells_per_group,
         {25, 100000, "", kTable1,
          "PC, IO and VN cells per group (agonist, antagonist); a multiple of 25"});
+  r.add("network.scale", &scale,
+        {1, 16, "", "choice",
+         "network size factor: MF, GC (and GCs per state), PC, IO and VN x scale, PF-PC and "
+         "MF-VN efficacy / scale"});
   r.add("network.pfpc_w_initial_nS", &pfpc_w_initial_nS,
         {0, 1000, "nS", kTable1, "initial PF-PC weight"});
   r.add("network.io_pc_w_nS", &io_pc_w_nS,
@@ -105,6 +109,17 @@ void NetworkParams::register_params(ParamRegistry& r) {
   calibration.register_params(r, "calibration.");
 }
 
+NetworkParams NetworkParams::scaled() const {
+  NetworkParams p = *this;
+  if (p.sizes_scaled) return p;
+  p.sizes_scaled = true;
+  p.cells_per_group *= scale;
+  p.mf.fibres *= scale;
+  p.gc.cells *= scale;
+  p.gc.active_per_state *= scale;
+  return p;
+}
+
 std::vector<GapJunction> io_gap_junctions(int cells, double w_nS) {
   std::vector<GapJunction> junctions;
   for (int square = 0; square < cells / 25; ++square) {
@@ -122,16 +137,19 @@ std::vector<GapJunction> io_gap_junctions(int cells, double w_nS) {
 
 Network::Network(const NetworkParams& params, std::uint64_t seed)
     : seed_(seed),
-      params_((params.validate(), params)),
-      gc_(params.gc),
-      mf_(params.mf, Rng::stream(seed, 1)),
-      teacher_(params.cells_per_group, Rng::stream(seed, 2)),
-      pc_(make_pc_layer(pc_model_name(params), params, 2 * params.cells_per_group, params.dt_ms)),
-      io_(params.io, 2 * params.cells_per_group, params.dt_ms,
-          io_gap_junctions(2 * params.cells_per_group, params.gap_junction_w_nS)),
-      vn_(params.vn, 2 * params.cells_per_group, params.dt_ms),
-      pfpc_(params.pfpc, params.gc.cells, 2 * params.cells_per_group, params.pfpc_w_initial_nS),
-      mfvn_(params.mfvn, params.mf.fibres, 2 * params.cells_per_group, params.mfvn_w_initial_nS) {
+      params_((params.validate(), params.scaled())),
+      gc_(params_.gc),
+      mf_(params_.mf, Rng::stream(seed, 1)),
+      teacher_(params_.cells_per_group, Rng::stream(seed, 2)),
+      pc_(make_pc_layer(pc_model_name(params_), params_, 2 * params_.cells_per_group,
+                        params_.dt_ms)),
+      io_(params_.io, 2 * params_.cells_per_group, params_.dt_ms,
+          io_gap_junctions(2 * params_.cells_per_group, params_.gap_junction_w_nS)),
+      vn_(params_.vn, 2 * params_.cells_per_group, params_.dt_ms),
+      pfpc_(params_.pfpc, params_.gc.cells, 2 * params_.cells_per_group, params_.pfpc_w_initial_nS),
+      mfvn_(params_.mfvn, params_.mf.fibres, 2 * params_.cells_per_group,
+            params_.mfvn_w_initial_nS),
+      mfvn_gain_(1.0 / params_.scale) {
   teaching_every_ = std::llround(params_.teaching_step_ms / params_.dt_ms);
   if (pc_->conductances(SynapseKind::kAmpa) == nullptr)
     throw std::logic_error("the PC model " + pc_model_name(params_) + " has no AMPA synapses");
@@ -144,7 +162,7 @@ void Network::draw_pf_gains() {
   pf_gain_per_pc_.resize(pc_->size());
   for (double& g : pf_gain_per_pc_)
     g = cal.pfpc_conductance_scale *
-        (1.0 + cal.pc_pf_gain_spread * (2.0 * heterogeneity.uniform() - 1.0));
+        (1.0 + cal.pc_pf_gain_spread * (2.0 * heterogeneity.uniform() - 1.0)) / params_.scale;
 }
 
 void Network::set_inputs(double h, double eps_ag, double eps_ant) {
@@ -209,12 +227,13 @@ void Network::step() {
     for (int j : gc_now_) {
       for (int i = 0; i < n_pc; ++i) pc_g_ampa[i] += pf_gain_per_pc_[i] * pfpc_.weight(j, i);
     }
-    // MF -> VN.
+    // MF -> VN (the efficacy / network.scale: x * 1.0 is exact, so scale 1 adds the weights).
     const int n_vn = vn_.size();
     for (int j : mf_now_) {
       const double* w = mfvn_.mf_weights(j);
       const int stride = mfvn_.n_mf();
-      for (int i = 0; i < n_vn; ++i) vn_.g_ampa_nS[i] += w[static_cast<size_t>(i) * stride];
+      for (int i = 0; i < n_vn; ++i)
+        vn_.g_ampa_nS[i] += mfvn_gain_ * w[static_cast<size_t>(i) * stride];
     }
     // Teaching input -> IO.
     for (int i : teach_now_) io_.g_ampa_nS[i] += params_.calibration.teaching_w_nS;

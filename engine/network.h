@@ -41,6 +41,10 @@ struct NetworkParams {
   double dt_ms = 0.25;            // time-driven step of PC, IO and VN
   double teaching_step_ms = 2.0;  // the teaching input draws eta once per this step
   int cells_per_group = 100;      // agonist and antagonist groups of PC, IO and VN
+  // Network size factor: multiplies MF, GC, the GCs active per state and the PC, IO and VN
+  // groups, and divides the convergent efficacies (PF -> PC, MF -> VN) by itself, so that each
+  // PC and VN receives the same input as at 1 (scaled()). 1 is the paper's network.
+  int scale = 1;
 
   // Table I weights, nS.
   double pfpc_w_initial_nS = 4.0;
@@ -68,6 +72,11 @@ struct NetworkParams {
 
   void validate() const;
   void register_params(ParamRegistry& registry);  // keys "network.*", "plasticity.*", ...
+  // The parameters of the network this describes: sizes multiplied by `scale`, scale left as it is
+  // (the efficacies divide by it at delivery, Network). Idempotent: sizes are multiplied only
+  // when `sizes_scaled` is false.
+  NetworkParams scaled() const;
+  bool sizes_scaled = false;  // set by scaled(): cells_per_group, mf, gc already at the scale
 };
 
 // The IO-IO gap junctions of Table I: each group of 100 cells as four 5x5 squares, each cell
@@ -137,6 +146,7 @@ class Network {
   const std::vector<SpikeEvent>& raster() const { return raster_; }
   void clear_raster() { raster_.clear(); }
 
+  // The parameters in effect: NetworkParams::scaled() of the constructor's (sizes at the scale).
   const NetworkParams& params() const { return params_; }
   const PfPcPlasticity& pfpc() const { return pfpc_; }
   const MfVnPlasticity& mfvn() const { return mfvn_; }
@@ -179,6 +189,7 @@ class Network {
   PfPcPlasticity pfpc_;
   MfVnPlasticity mfvn_;
 
+  double mfvn_gain_ = 1.0;              // MF->VN conductance per nS of weight: 1 / scale
   std::vector<double> pf_gain_per_pc_;  // PF->PC conductance per nS of weight, per PC
   long long step_index_ = 0;
   long long teaching_every_ = 8;

@@ -98,7 +98,8 @@ const std::vector<std::string>& structural_parameter_keys() {
   // Population sizes and connectivity (the arrays' lengths), the PC model (its state variables),
   // the GC pattern the PF-PC weights were learned against, and the time grids the counters and
   // delay lines count in.
-  static const std::vector<std::string> keys = {"network.cells_per_group",
+  static const std::vector<std::string> keys = {"network.scale",
+                                                "network.cells_per_group",
                                                 "network.gc.cells",
                                                 "network.gc.states",
                                                 "network.gc.active_per_state",

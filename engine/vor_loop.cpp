@@ -192,8 +192,10 @@ void VorLoop::network_step(long long k) {
     network_.clear_raster();
   }
   // Eq. (1)-(2): alpha (sum of agonist VN spikes - sum of antagonist VN spikes) per step, then
-  // the VOR plant; the agonist group drives the eyes against positive head velocity.
-  const double output = plant_.step(decoder_alpha_ * (c.vn[0] - c.vn[1]));
+  // the VOR plant; the agonist group drives the eyes against positive head velocity. A network
+  // of network.scale times the cells has that many times the spikes: alpha per cell of scale 1.
+  const double output = plant_.step(decoder_alpha_ * (c.vn[0] - c.vn[1]) /
+                                    static_cast<double>(network_.params().scale));
   commands_.push_back({k, -output, -output, eps_ag, eps_ant});
 }
 

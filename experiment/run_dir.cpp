@@ -767,7 +767,8 @@ TrialTrace read_trace(const std::string& path) {
   return t;
 }
 
-std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& params) {
+std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& network) {
+  const NetworkParams params = network.scaled();  // the sizes at network.scale
   const auto lines = read_lines(path);
   if (lines[0] != "t_s,population,neuron")
     throw RunFileError(path, 1, "header is '" + lines[0] + "', expected 't_s,population,neuron'");

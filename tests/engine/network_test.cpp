@@ -3,9 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
+#include <utility>
 
 namespace vorbench {
 namespace {
@@ -235,6 +237,65 @@ TEST(Network, ANonPlasticGranularStateDrivesButDoesNotTeach) {
   const double beta = NetworkParams{}.pfpc.beta_nS;
   EXPECT_NEAR(ltp_after(true), 4 * beta, 1e-12);
   EXPECT_NEAR(ltp_after(false), beta, 1e-12);
+}
+
+// network.scale: Table I's counts times the factor, computed here from the paper's numbers.
+TEST(Network, ScaleTwoDoublesThePopulations) {
+  NetworkParams p;
+  p.scale = 2;
+  Network net(p, 1);
+  const int mf = 2 * 100, gc = 2 * 2000, cells = 2 * 200;  // cells: PC, IO, VN each
+  EXPECT_EQ(net.params().mf.fibres, mf);
+  EXPECT_EQ(net.params().gc.cells, gc);
+  EXPECT_EQ(net.params().gc.active_per_state, 2 * 4);  // each state the same fraction of GCs
+  EXPECT_EQ(net.pc().size(), cells);
+  EXPECT_EQ(net.io().size(), cells);
+  EXPECT_EQ(net.vn().size(), cells);
+  // All-to-all PF-PC and MF-VN: each PC and VN has twice the inputs, and there are twice the
+  // cells; the one-to-one pathways and the gap junctions (5x5 squares) double.
+  EXPECT_EQ(net.pfpc().weights().size(), static_cast<std::size_t>(gc) * cells);  // 1.6 M
+  EXPECT_EQ(net.mfvn().weights().size(), static_cast<std::size_t>(mf) * cells);  // 80,000
+  EXPECT_EQ(net.io().junctions.size(), 2u * 320u);
+  // scaled() is the network's own description: building from it does not scale again.
+  Network again(net.params(), 1);
+  EXPECT_EQ(again.pc().size(), cells);
+}
+
+// PC and VN rates per cell over a short run with both rules on.
+std::pair<double, double> pc_vn_rates_hz(const NetworkParams& base, double seconds) {
+  NetworkParams p = base;
+  p.mfvn_w_initial_nS = 0.5;  // the VN fire from the start, through MF -> VN
+  Network net(p, 5);
+  long long pc = 0, vn = 0;
+  const int steps = static_cast<int>(seconds * 500);
+  for (int k = 0; k < steps; ++k) {
+    const double h = 150.0 * std::sin(2 * M_PI * k * 0.002);
+    net.set_inputs(h, std::max(0.0, h / 150.0), std::max(0.0, -h / 150.0));
+    const SpikeCounts c = net.advance_to((k + 1) * 2.0);
+    pc += c.pc[0] + c.pc[1];
+    vn += c.vn[0] + c.vn[1];
+  }
+  const double cells = net.pc().size();
+  return {pc / cells / seconds, vn / cells / seconds};
+}
+
+// The efficacies divided by the factor: the PCs and VN of a network twice the size fire as those
+// of the paper's network, within 10% (different PCs' gains and inputs are drawn, so not
+// exactly); without the division (efficacy left at scale 1's), the PCs fire far above the band.
+TEST(Network, ScaleTwoKeepsThePcAndVnRates) {
+  NetworkParams one;
+  const auto [pc1, vn1] = pc_vn_rates_hz(one, 2.0);
+  NetworkParams two;
+  two.scale = 2;
+  const auto [pc2, vn2] = pc_vn_rates_hz(two, 2.0);
+  EXPECT_GT(pc1, 20.0);
+  EXPECT_GT(vn1, 5.0);
+  EXPECT_NEAR(pc2 / pc1, 1.0, 0.10) << "PC " << pc1 << " Hz at x1, " << pc2 << " Hz at x2";
+  EXPECT_NEAR(vn2 / vn1, 1.0, 0.10) << "VN " << vn1 << " Hz at x1, " << vn2 << " Hz at x2";
+  NetworkParams undivided = two;
+  undivided.calibration.pfpc_conductance_scale *= 2;  // cancels the PF-PC division
+  const double pc_undivided = pc_vn_rates_hz(undivided, 2.0).first;
+  EXPECT_GT(pc_undivided / pc1, 1.3) << "the band would not see a missing division";
 }
 
 }  // namespace
