@@ -2,8 +2,11 @@
 // MF driven by a 1 Hz, 150 deg/s head velocity, IO by the matching error of still eyes). Prints
 // per-population firing rates, a time breakdown by component, the process's CPU time and the
 // machine's load average beside the wall time (a loaded machine shows as wall well above CPU),
-// then `cpu_realtime_factor: Y` (simulated seconds per CPU second) and, last, `realtime_factor: X`
-// (simulated seconds per wall second).
+// the counted work (synaptic deliveries, cell sub-steps) and the time per unit, then
+// `cpu_realtime_factor: Y` (simulated seconds per CPU second) and, last, `realtime_factor: X`
+// (simulated seconds per wall second). When the passes' wall times differ by more than
+// --max-spread (20%), it prints the passes and `NO HEADLINE: ...` instead of the two factors and
+// exits 1. `--set network.scale=N` benchmarks the network N times the paper's size.
 //
 // `vorbench bench --realtime`: the RT supervisor against the wall clock (the measurement that
 // cannot be a test, since it depends on the machine's load): realtime runs of a small network
@@ -190,9 +193,13 @@ void run_engine_bench(const BenchOptions& o) {
       "cell sub-steps: %.4g (PC %d, IO %d, VN %d per cell and step; %.2f ns each, all "
       "work included)\n",
       substeps, timed.pc_substeps, timed.io_substeps, timed.vn_substeps, wall_s * 1e9 / substeps);
-  std::printf("ns per counted unit (deliveries + sub-steps): wall %.2f, cpu %.2f\n",
-              wall_s * 1e9 / (deliveries + substeps),
-              passes[best_cpu].cpu_s * 1e9 / (deliveries + substeps));
+  // Each kind of work against its own count, from the profiled pass's breakdown (whose clock
+  // reads add ~20%): the synaptic part per delivery, the cell updates per sub-step.
+  std::printf(
+      "per unit (profiled pass): %.2f ns per delivery (propagation, PF-PC and MF-VN STDP), "
+      "%.2f ns per cell sub-step (PC, IO and VN updates)\n",
+      (t.propagation_ns + t.pfpc_ns + t.mfvn_ns) / deliveries,
+      (t.pc_ns + t.io_ns + t.vn_ns) / substeps);
   // The headline only from passes that agree: a pass far slower than the shortest says the
   // machine's speed changed under the benchmark, and the shortest is then no measurement.
   double slowest = 0;
