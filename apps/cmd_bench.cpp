@@ -210,11 +210,13 @@ void run_engine_bench(const BenchOptions& o) {
   if (spread_percent > o.max_spread_percent) {
     std::printf("NO HEADLINE: the passes disagree by %.1f%%, more than %.0f%%\n", spread_percent,
                 o.max_spread_percent);
-    throw std::runtime_error(
-        "bench: the passes' wall times disagree by " + std::to_string(spread_percent) +
-        "% (more than --max-spread " + std::to_string(o.max_spread_percent) +
-        "%), so there is no realtime_factor; the machine's speed changed during the run (see the "
-        "load average). Fix: run again on a quieter machine");
+    char why[160];
+    std::snprintf(why, sizeof why,
+                  "bench: the passes' wall times disagree by %.1f%% (more than --max-spread %g%%)",
+                  spread_percent, o.max_spread_percent);
+    throw std::runtime_error(std::string(why) +
+                             ", so there is no realtime_factor; the machine's speed changed during "
+                             "the run (see the load average). Fix: run again on a quieter machine");
   }
   std::printf("cpu_realtime_factor: %.2f\n", T / passes[best_cpu].cpu_s);
   std::printf("realtime_factor: %.2f\n", T / wall_s);
