@@ -2,8 +2,11 @@
 // MF driven by a 1 Hz, 150 deg/s head velocity, IO by the matching error of still eyes). Prints
 // per-population firing rates, a time breakdown by component, the process's CPU time and the
 // machine's load average beside the wall time (a loaded machine shows as wall well above CPU),
-// then `cpu_realtime_factor: Y` (simulated seconds per CPU second) and, last, `realtime_factor: X`
-// (simulated seconds per wall second).
+// the counted work (synaptic deliveries, cell sub-steps) and the time per unit, then
+// `cpu_realtime_factor: Y` (simulated seconds per CPU second) and, last, `realtime_factor: X`
+// (simulated seconds per wall second). When the passes' wall times differ by more than
+// --max-spread (20%), it prints the passes and `NO HEADLINE: ...` instead of the two factors and
+// exits 1. `--set network.scale=N` benchmarks the network N times the paper's size.
 //
 // `vorbench bench --realtime`: the RT supervisor against the wall clock (the measurement that
 // cannot be a test, since it depends on the machine's load): realtime runs of a small network
@@ -11,6 +14,7 @@
 // and the time at each contingency level, and, last, `steps_within_bounds_percent: Z`.
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -37,7 +41,8 @@ struct BenchOptions {
   std::uint64_t seed = 1;
   double dt_ms = 0.0;  // 0: the network's default
   int repeat = 5;
-  std::vector<std::string> sets;  // --set KEY=VALUE, applied to the NetworkParams in order
+  double max_spread_percent = 20.0;  // passes further apart than this: no headline figure
+  std::vector<std::string> sets;     // --set KEY=VALUE, applied to the NetworkParams in order
   // --realtime: the RT supervisor benchmark.
   bool realtime = false;
   int trials = 3;
@@ -73,6 +78,7 @@ struct BenchPass {
   double wall_s = 0, cpu_s = 0;
   vorbench::ComponentTimes times;
   double mean_pfpc_nS = 0, mean_mfvn_nS = 0;
+  int pc_substeps = 0, io_substeps = 0, vn_substeps = 0;  // fast-path sub-steps per step
 };
 
 // One pass of the benchmark over a fresh network. With `profile` the network times each
@@ -103,6 +109,9 @@ BenchPass run_engine_pass(const BenchOptions& o, const vorbench::NetworkParams& 
   r.times = net.component_times();
   r.mean_pfpc_nS = net.pfpc().mean_weight();
   r.mean_mfvn_nS = net.mfvn().mean_weight();
+  r.pc_substeps = net.pc().substep_count();
+  r.io_substeps = net.io().substep_count();
+  r.vn_substeps = net.vn().substep_count();
   return r;
 }
 
@@ -132,11 +141,13 @@ void run_engine_bench(const BenchOptions& o) {
   const BenchPass& timed = passes[best];
   const long long mf = timed.mf, gc = timed.gc, pc = timed.pc, io = timed.io, vn = timed.vn;
   const double wall_s = timed.wall_s;
-  const vorbench::NetworkParams& p = params;
+  const vorbench::NetworkParams p = params.scaled();  // the sizes in effect at network.scale
   const double T = o.seconds;
-  std::printf("network: %d MF, %d GC, %d PC, %d IO, %d VN; dt %.3g ms; %.0f s simulated\n",
-              p.mf.fibres, p.gc.cells, 2 * p.cells_per_group, 2 * p.cells_per_group,
-              2 * p.cells_per_group, p.dt_ms, T);
+  std::printf(
+      "network: x%d, %d MF, %d GC (%d per state), %d PC, %d IO, %d VN; dt %.3g ms; %.0f s "
+      "simulated\n",
+      p.scale, p.mf.fibres, p.gc.cells, p.gc.active_per_state, 2 * p.cells_per_group,
+      2 * p.cells_per_group, 2 * p.cells_per_group, p.dt_ms, T);
   std::printf("rates (Hz per cell): MF %.2f  GC %.2f  PC %.2f  IO %.2f  VN %.2f\n",
               mf / T / p.mf.fibres, gc / T / p.gc.cells, pc / T / (2 * p.cells_per_group),
               io / T / (2 * p.cells_per_group), vn / T / (2 * p.cells_per_group));
@@ -170,8 +181,43 @@ void run_engine_bench(const BenchOptions& o) {
   // PC and VN (AMPA, NMDA), each PC spike its VN.
   const double deliveries = static_cast<double>(gc) * 2 * p.cells_per_group +
                             static_cast<double>(mf) * 2 * p.cells_per_group + 3.0 * io + pc;
+  // Cell sub-steps: every PC, IO and VN cell takes its layer's fast-path sub-steps in each step
+  // (cells near a spike take more; those are not counted).
+  const double steps = std::round(T * 1000.0 / p.dt_ms);
+  const double cells = 2.0 * p.cells_per_group;
+  const double substeps =
+      steps * cells * (timed.pc_substeps + timed.io_substeps + timed.vn_substeps);
   std::printf("synaptic deliveries: %.4g (%.2f ns each, all work included)\n", deliveries,
               wall_s * 1e9 / deliveries);
+  std::printf(
+      "cell sub-steps: %.4g (PC %d, IO %d, VN %d per cell and step; %.2f ns each, all "
+      "work included)\n",
+      substeps, timed.pc_substeps, timed.io_substeps, timed.vn_substeps, wall_s * 1e9 / substeps);
+  // Each kind of work against its own count, from the profiled pass's breakdown (whose clock
+  // reads add ~20%): the synaptic part per delivery, the cell updates per sub-step.
+  std::printf(
+      "per unit (profiled pass): %.2f ns per delivery (propagation, PF-PC and MF-VN STDP), "
+      "%.2f ns per cell sub-step (PC, IO and VN updates)\n",
+      (t.propagation_ns + t.pfpc_ns + t.mfvn_ns) / deliveries,
+      (t.pc_ns + t.io_ns + t.vn_ns) / substeps);
+  // The headline only from passes that agree: a pass far slower than the shortest says the
+  // machine's speed changed under the benchmark, and the shortest is then no measurement.
+  double slowest = 0;
+  for (const auto& pass : passes) slowest = std::max(slowest, pass.wall_s);
+  const double spread_percent = 100.0 * (slowest / wall_s - 1.0);
+  std::printf("spread of the passes' wall: %.1f%% (slowest / shortest - 1; at most %.0f%%)\n",
+              spread_percent, o.max_spread_percent);
+  if (spread_percent > o.max_spread_percent) {
+    std::printf("NO HEADLINE: the passes disagree by %.1f%%, more than %.0f%%\n", spread_percent,
+                o.max_spread_percent);
+    char why[160];
+    std::snprintf(why, sizeof why,
+                  "bench: the passes' wall times disagree by %.1f%% (more than --max-spread %g%%)",
+                  spread_percent, o.max_spread_percent);
+    throw std::runtime_error(std::string(why) +
+                             ", so there is no realtime_factor; the machine's speed changed during "
+                             "the run (see the load average). Fix: run again on a quieter machine");
+  }
   std::printf("cpu_realtime_factor: %.2f\n", T / passes[best_cpu].cpu_s);
   std::printf("realtime_factor: %.2f\n", T / wall_s);
 }
@@ -240,6 +286,10 @@ const vorbench::app::CommandRegistration kBench{
       cmd->add_option("--seed", opts->seed, "random seed");
       cmd->add_option("--repeat", opts->repeat, "unprofiled passes; the shortest gives the factor")
           ->check(CLI::Range(1, 100));
+      cmd->add_option("--max-spread", opts->max_spread_percent,
+                      "percent: passes whose wall times differ by more (slowest / shortest - 1) "
+                      "give no realtime_factor and a non-zero exit")
+          ->check(CLI::NonNegativeNumber);
       cmd->add_option("--dt-ms", opts->dt_ms,
                       "time-driven step of PC, IO and VN, ms (default: the network's)")
           ->check(positive_number());
