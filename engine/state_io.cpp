@@ -221,9 +221,15 @@ StateFile read_state_file(const std::string& path) {
 void check_structure(const std::string& path, const StateHeader& header,
                      const StateNotes& current) {
   if (header.hash == structure_hash(current)) return;
+  // Structural parameters added after states were first saved, with the value every state
+  // saved before them had: such a state still loads into a run with that value.
+  static const StateNotes kImplicit = {{"network.scale", "1"}};
+  std::size_t recorded = 0;
   for (const auto& [key, value] : current) {
     bool found = false;
-    const std::string saved = find_pair(header.structure, key, &found);
+    std::string saved = find_pair(header.structure, key, &found);
+    if (found) ++recorded;
+    if (!found) saved = find_pair(kImplicit, key, &found);
     if (!found)
       throw StateFileError(path, "does not record the structural parameter " + key +
                                      " (saved by another vorbench). Fix: save the state again "
@@ -236,6 +242,8 @@ void check_structure(const std::string& path, const StateHeader& header,
                                      " (or the same scenario as the saved run), or start without "
                                      "--load-state");
   }
+  // Every parameter of this run matched; the hash differs only by the implicit ones left out.
+  if (recorded == header.structure.size()) return;
   throw StateFileError(path,
                        "records other structural parameters than this vorbench. Fix: save "
                        "the state again with this vorbench");

@@ -132,6 +132,34 @@ TEST_F(StateIo, StructurallyDifferentNetworkIsRefusedNamingTheKey) {
   }
 }
 
+// States saved before network.scale was a structural parameter do not record it: they load
+// into a network of scale 1, and a run at another scale is refused naming both values.
+TEST_F(StateIo, AStateWithoutTheScaleIsOfScaleOne) {
+  ExperimentConfig config;
+  StateNotes current = structural_parameters(config);
+  StateHeader old;
+  for (const auto& kv : current)
+    if (kv.first != "network.scale") old.structure.push_back(kv);
+  ASSERT_EQ(old.structure.size() + 1, current.size());
+  old.hash = structure_hash(old.structure);
+  EXPECT_NO_THROW(check_structure("old.bin", old, current));
+  config.network.scale = 2;
+  try {
+    check_structure("old.bin", old, structural_parameters(config));
+    FAIL() << "a scale-1 state loaded into a scale-2 network";
+  } catch (const StateFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("network.scale = 1; this run has network.scale = 2"),
+              std::string::npos)
+        << e.what();
+  }
+  // Any other key left out is still refused.
+  StateHeader missing;
+  for (const auto& kv : current)
+    if (kv.first != "network.gc.cells") missing.structure.push_back(kv);
+  missing.hash = structure_hash(missing.structure);
+  EXPECT_THROW(check_structure("m.bin", missing, current), StateFileError);
+}
+
 TEST_F(StateIo, BadFilesAreRefused) {
   ExperimentConfig config;
   KinematicBackend head_a;
