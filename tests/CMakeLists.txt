@@ -44,6 +44,15 @@ add_test(NAME live_browser
                  $<TARGET_FILE:vorbench> ${CMAKE_BINARY_DIR}/test_artefacts)
 set_tests_properties(live_browser PROPERTIES LABELS realtime SKIP_RETURN_CODE 77 TIMEOUT 600)
 
+# The optical flow's latency as the loop's sensor: `vorbench flowcheck --sensor` on the MuJoCo
+# head, steps of head velocity and a sinusoid at 30 and 60 fps, against the latency the frame
+# period implies (tests/flow_latency_test.py).
+if(TARGET vorbench_sim AND TARGET vorbench_vision)
+add_test(NAME flow_latency
+         COMMAND python3 ${CMAKE_SOURCE_DIR}/tests/flow_latency_test.py $<TARGET_FILE:vorbench>)
+set_tests_properties(flow_latency PROPERTIES LABELS unit TIMEOUT 600)
+endif()
+
 # The official iCub head (robotology icub-models, found through VORBENCH_ICUB_MODELS; not part of
 # the project): model build --urdf, both eyes' snapshots, a 40-trial h150 run with --backend sim
 # --model whose MAE falls. Skipped (exit 77) when the variable is not set.
