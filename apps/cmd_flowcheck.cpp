@@ -46,7 +46,8 @@ std::vector<vorbench::vision::FlowMethod> parse_methods(const std::string& text)
 }
 
 vorbench::vision::CameraPose left_eye_pose(const vorbench::sim::SimBackend& backend) {
-  const vorbench::sim::CameraGroundTruth gt = backend.camera_ground_truth(vorbench::Camera::kLeftEye);
+  const vorbench::sim::CameraGroundTruth gt =
+      backend.camera_ground_truth(vorbench::Camera::kLeftEye);
   return vorbench::vision::CameraPose::from_row_major(gt.rotation_world_from_camera.data(),
                                                       gt.position_m.data());
 }
@@ -61,7 +62,7 @@ struct FlowCheckArgs {
   std::string model;
   bool sensor = false;
   std::string sensor_fps = "30,60,100";
-  std::string sensor_sizes = "320x240";
+  std::string sensor_sizes = "160x120,320x240";
   std::string frequencies_hz = "2";
   double step_velocity_deg_s = 60.0;
   int steps = 16;
@@ -84,7 +85,8 @@ std::vector<double> parse_positive_list(const std::string& text, const std::stri
     if (used != item.size() || !(v > 0.0)) {
       throw std::invalid_argument(option + " \"" + text + "\": \"" + item +
                                   "\" is not a positive number; give a comma-separated list, "
-                                  "e.g. " + option + " 30,60");
+                                  "e.g. " +
+                                  option + " 30,60");
     }
     values.push_back(v);
   }

@@ -9,7 +9,8 @@ usage: flow_latency_test.py VORBENCH
 
 Checks per frame rate: the mean latency of 16 steps of head velocity (phases spread over a frame)
 within one loop step (2 ms) plus the phase sampling's bound T / (2 x 16) of T; each step's latency
-between T/2 and 3T/2 (+- one loop step); the 2 Hz sinusoid's lag within 2 ms of T; the slip
+between T/2 and 3T/2 (+- one loop step); the 2 Hz sinusoid's lag within 1 ms of T - 1 ms (the
+loop samples the held value at its 2 ms steps, so the hold's mean is (T - 2 ms) / 2); the slip
 after the steps (per-frame gain against MuJoCo's true slip) within 3 % of 1.
 """
 import re
@@ -31,10 +32,10 @@ def main():
     rows = {}
     for line in p.stdout.splitlines():
         f = line.split()
-        if len(f) == 11 and f[0] == "lk":
+        if len(f) == 12 and f[0] == "lk":
             lo, hi = (float(x) for x in f[5].split("-"))
             rows[float(f[2])] = dict(step=float(f[4]), lo=lo, hi=hi, sine=float(f[6]),
-                                     gain=float(f[7]))
+                                     gain=float(f[8]))
     failures = []
     for fps in (30.0, 60.0):
         if fps not in rows:
@@ -49,9 +50,10 @@ def main():
         if r["lo"] < 0.5 * period_ms - LOOP_STEP_MS or r["hi"] > 1.5 * period_ms + LOOP_STEP_MS:
             failures.append(f"{fps:g} fps: step latencies {r['lo']:.1f}-{r['hi']:.1f} ms outside "
                             f"T/2..3T/2 = {0.5 * period_ms:.1f}..{1.5 * period_ms:.1f} ms")
-        if abs(r["sine"] - expected_ms) > LOOP_STEP_MS:
+        expected_sine_ms = 0.5 * period_ms + 0.5 * (period_ms - LOOP_STEP_MS)
+        if abs(r["sine"] - expected_sine_ms) > 1.0:
             failures.append(f"{fps:g} fps: 2 Hz sinusoid lag {r['sine']:.1f} ms, expected "
-                            f"{expected_ms:.1f} +- {LOOP_STEP_MS:.1f} ms")
+                            f"{expected_sine_ms:.1f} +- 1.0 ms")
         if abs(r["gain"] - 1.0) > 0.03:
             failures.append(f"{fps:g} fps: per-frame gain {r['gain']:.3f}, expected 1 +- 0.03")
     m = re.search(r"^flow_latency_ms: (\S+)$", p.stdout, re.M)

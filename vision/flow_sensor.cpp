@@ -89,8 +89,7 @@ Trace record(HeadBackend& backend, const CameraPoseProbe& camera_pose,
         component(slip_of_point(previous, pose, target, o.loop_step_s), o.plane));
     previous = pose;
     const std::size_t frames = recorder.times_s.size();
-    const double encoder =
-        state.head_velocity_deg_s(o.plane) + state.eye_velocity_deg_s(o.plane);
+    const double encoder = state.head_velocity_deg_s(o.plane) + state.eye_velocity_deg_s(o.plane);
     const double slip = vision.on_step(k, 0, state, encoder);
     trace.t_s.push_back(state.t_s);
     trace.loop_slip.push_back(slip);
@@ -120,8 +119,9 @@ double mean_over(const std::vector<double>& t, const std::vector<double>& y, dou
       ++n;
     }
   }
-  if (n == 0) throw std::runtime_error("flow sensor: no samples between " + std::to_string(from) +
-                                       " and " + std::to_string(to) + " s");
+  if (n == 0)
+    throw std::runtime_error("flow sensor: no samples between " + std::to_string(from) + " and " +
+                             std::to_string(to) + " s");
   return sum / n;
 }
 
@@ -182,8 +182,8 @@ FlowSensorReport measure_flow_sensor(HeadBackend& backend, const CameraPoseProbe
   std::vector<TrapezoidSegment> segments;
   for (double v : levels) segments.push_back({v, o.step_ramp_s, hold_s - o.step_ramp_s});
   const HeadMotion steps = HeadMotion::trapezoid(o.plane, segments);
-  const Trace s = record(backend, camera_pose, plane_point_m, plane_normal, o, steps,
-                         (o.steps + 1) * hold_s);
+  const Trace s =
+      record(backend, camera_pose, plane_point_m, plane_normal, o, steps, (o.steps + 1) * hold_s);
   std::vector<double> true_t(s.t_s);
   for (double& t : true_t) t -= 0.5 * o.loop_step_s;
   std::vector<double> fit_truth, fit_flow;
@@ -201,15 +201,15 @@ FlowSensorReport measure_flow_sensor(HeadBackend& backend, const CameraPoseProbe
     // Steady levels before and after, late in each segment (the flow lags by < 2 T).
     const double window = 0.3 * hold_s;
     const double true_pre = mean_over(true_t, s.true_slip, t_step - window, t_step);
-    const double true_post = mean_over(true_t, s.true_slip, t_step + hold_s - window,
-                                       t_step + hold_s);
+    const double true_post =
+        mean_over(true_t, s.true_slip, t_step + hold_s - window, t_step + hold_s);
     const double loop_pre = mean_over(s.t_s, s.loop_slip, t_step - window, t_step);
-    const double loop_post = mean_over(s.t_s, s.loop_slip, t_step + hold_s - window,
-                                       t_step + hold_s);
+    const double loop_post =
+        mean_over(s.t_s, s.loop_slip, t_step + hold_s - window, t_step + hold_s);
     const double t_true = crossing_s(true_t, s.true_slip, t_step - 0.5 * o.loop_step_s,
                                      0.5 * (true_pre + true_post), true_pre, true);
-    const double t_loop = crossing_s(s.t_s, s.loop_slip, t_step, 0.5 * (loop_pre + loop_post),
-                                     loop_pre, false);
+    const double t_loop =
+        crossing_s(s.t_s, s.loop_slip, t_step, 0.5 * (loop_pre + loop_post), loop_pre, false);
     if (std::isfinite(t_true) && std::isfinite(t_loop))
       r.step_latencies_ms.push_back(1e3 * (t_loop - t_true));
   }
@@ -250,7 +250,9 @@ FlowSensorReport measure_flow_sensor(HeadBackend& backend, const CameraPoseProbe
     b.phase_lag_deg = lag;
     b.lag_ms = 1e3 * lag / (360.0 * f);
     b.expected_gain = sinc(f * period_s) * sinc(f * period_s);
-    b.expected_lag_ms = 1e3 * period_s;
+    // The loop samples the held value at its own steps: t_n, t_n + step, ..., t_{n+1} - step,
+    // a mean hold of (T - step) / 2 after the centred difference's T / 2.
+    b.expected_lag_ms = 1e3 * (period_s - 0.5 * o.loop_step_s);
     r.bode.push_back(b);
   }
   return r;
@@ -260,9 +262,9 @@ void print_flow_sensor(const std::vector<FlowSensorReport>& reports, std::ostrea
   const auto flags = out.flags();
   const auto precision = out.precision();
   out << std::left << std::setw(10) << "method" << std::setw(9) << "size" << std::right
-      << std::setw(6) << "fps" << std::setw(12) << "expected_ms" << std::setw(16)
-      << "step_latency_ms" << std::setw(14) << "step_min_max" << std::setw(13) << "sine_lag_ms"
-      << std::setw(8) << "gain" << std::setw(12) << "bias_deg_s" << std::setw(13)
+      << std::setw(6) << "fps" << std::setw(12) << "expected_ms" << std::setw(9) << "step_ms"
+      << std::setw(14) << "step_min_max" << std::setw(13) << "sine_lag_ms" << std::setw(15)
+      << "sine_expected" << std::setw(8) << "gain" << std::setw(12) << "bias_deg_s" << std::setw(13)
       << "noise_deg_s" << std::setw(8) << "frames"
       << "\n";
   out << std::fixed;
@@ -272,11 +274,12 @@ void print_flow_sensor(const std::vector<FlowSensorReport>& reports, std::ostrea
     std::ostringstream range;
     range << std::fixed << std::setprecision(1) << r.step_latency_min_ms << "-"
           << r.step_latency_max_ms;
-    out << std::left << std::setw(10) << flow_method_name(r.options.method) << std::setw(9)
-        << size << std::right << std::setprecision(0) << std::setw(6) << r.options.fps
-        << std::setprecision(1) << std::setw(12) << r.expected_latency_ms << std::setw(16)
+    out << std::left << std::setw(10) << flow_method_name(r.options.method) << std::setw(9) << size
+        << std::right << std::setprecision(0) << std::setw(6) << r.options.fps
+        << std::setprecision(1) << std::setw(12) << r.expected_latency_ms << std::setw(9)
         << r.step_latency_ms << std::setw(14) << range.str() << std::setw(13)
-        << (r.bode.empty() ? std::nan("") : r.bode.front().lag_ms) << std::setprecision(3)
+        << (r.bode.empty() ? std::nan("") : r.bode.front().lag_ms) << std::setw(15)
+        << (r.bode.empty() ? std::nan("") : r.bode.front().expected_lag_ms) << std::setprecision(3)
         << std::setw(8) << r.gain << std::setprecision(2) << std::setw(12) << r.bias_deg_s
         << std::setw(13) << r.noise_sd_deg_s << std::setw(8) << r.frames_at_constant_velocity
         << "\n";
@@ -287,8 +290,8 @@ void print_flow_sensor(const std::vector<FlowSensorReport>& reports, std::ostrea
           << "x" << r.options.height << " fps " << std::setprecision(0) << r.options.fps
           << std::setprecision(2) << " frequency_hz " << b.frequency_hz << std::setprecision(4)
           << " gain " << b.gain << " expected_gain " << b.expected_gain << std::setprecision(2)
-          << " phase_lag_deg " << b.phase_lag_deg << " lag_ms " << b.lag_ms
-          << " expected_lag_ms " << b.expected_lag_ms << "\n";
+          << " phase_lag_deg " << b.phase_lag_deg << " lag_ms " << b.lag_ms << " expected_lag_ms "
+          << b.expected_lag_ms << "\n";
     }
   }
   out.flags(flags);

@@ -8,8 +8,9 @@
 // (T = 1 / fps); the loop gets that value at t_n and holds it until t_{n+1}, on average T/2 more.
 // So the slip the loop sees lags the true slip by T on average: a velocity step is seen crossing
 // 50 % between T/2 and 3T/2 after the true slip does (T averaged over the step's phase against
-// the frames), and a sinusoid of frequency f is delayed by T (phase 360 f T deg) with gain
-// sinc(f T)^2 (the frame's mean times the hold's fundamental).
+// the frames), and a sinusoid of frequency f is delayed by T - step / 2 (the loop samples the
+// held value at its own steps, so the hold's mean is (T - step) / 2) with gain sinc(f T)^2 (the
+// frame's mean times the hold's fundamental).
 #pragma once
 
 #include <Eigen/Core>
@@ -42,11 +43,11 @@ struct FlowSensorOptions {
 
 struct FlowSensorBodePoint {
   double frequency_hz = 0.0;
-  double gain = 0.0;           // amplitude of the loop's slip / that of the true slip
-  double phase_lag_deg = 0.0;  // > 0: the loop's slip lags
-  double lag_ms = 0.0;         // phase_lag_deg as a delay
-  double expected_gain = 0.0;  // sinc(f T)^2
-  double expected_lag_ms = 0.0;
+  double gain = 0.0;             // amplitude of the loop's slip / that of the true slip
+  double phase_lag_deg = 0.0;    // > 0: the loop's slip lags
+  double lag_ms = 0.0;           // phase_lag_deg as a delay
+  double expected_gain = 0.0;    // sinc(f T)^2
+  double expected_lag_ms = 0.0;  // T - loop step / 2
 };
 
 struct FlowSensorReport {
