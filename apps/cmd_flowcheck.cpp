@@ -22,13 +22,13 @@ namespace vorbench::app {
 namespace {
 
 // "320x240" -> {320, 240}.
-std::pair<int, int> parse_size(const std::string& text) {
+std::pair<int, int> parse_size(const std::string& text, const std::string& option = "--size") {
   std::istringstream in(text);
   int w = 0, h = 0;
   char x = 0;
   std::string rest;
   if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || (in >> rest) || w < 16 || h < 16) {
-    throw std::invalid_argument("--size \"" + text +
+    throw std::invalid_argument(option + " \"" + text +
                                 "\": give the eye image size as WxH, e.g. 320x240 (16 px or more)");
   }
   return {w, h};
@@ -84,7 +84,7 @@ std::vector<double> parse_positive_list(const std::string& text, const std::stri
     }
     if (used != item.size() || !(v > 0.0)) {
       throw std::invalid_argument(option + " \"" + text + "\": \"" + item +
-                                  "\" is not a positive number; give a comma-separated list, "
+                                  "\" is not a positive number. Fix: give a comma-separated list, "
                                   "e.g. " +
                                   option + " 30,60");
     }
@@ -123,20 +123,26 @@ void run_flow_sensor(const FlowCheckArgs& a) {
     std::istringstream in(a.sensor_sizes);
     std::string item;
     while (std::getline(in, item, ','))
-      if (!item.empty()) sizes.push_back(parse_size(item));
+      if (!item.empty()) sizes.push_back(parse_size(item, "--sensor-sizes"));
     if (sizes.empty()) throw std::invalid_argument("--sensor-sizes: give at least one WxH");
   }
   const std::vector<vision::FlowMethod> methods = parse_methods(a.methods);
   const std::vector<double> frequencies = parse_positive_list(a.frequencies_hz, "--frequencies");
   for (double f : frequencies) {
-    if (f > vorbench::kMaxMotionFrequencyHz) {
-      throw std::invalid_argument("--frequencies: " + std::to_string(f) +
-                                  " Hz is above the head motion's 5 Hz; give 0.05-5 Hz");
+    if (f < vorbench::kMinMotionFrequencyHz || f > vorbench::kMaxMotionFrequencyHz) {
+      std::ostringstream m;
+      m << "--frequencies: " << f << " Hz is outside the head motion's 0.05-5 Hz. Fix: give "
+        << "frequencies between 0.05 and 5, e.g. --frequencies 0.5,1,2,5";
+      throw std::invalid_argument(m.str());
     }
   }
-  if (a.steps < 2) throw std::invalid_argument("--steps must be 2 or more");
+  if (a.steps < 2 || a.steps > 1000)
+    throw std::invalid_argument("--steps " + std::to_string(a.steps) +
+                                ": give 2 to 1000 steps (phases over a frame), e.g. --steps 16");
   if (!(a.step_velocity_deg_s > 0.0 && a.step_velocity_deg_s <= 200.0))
-    throw std::invalid_argument("--step-velocity must be in (0, 200] deg/s");
+    throw std::invalid_argument(
+        "--step-velocity must be in (0, 200] deg/s (the neck's range "
+        "holds 0.2 s at 200 deg/s). Fix: e.g. --step-velocity 60");
   std::vector<vision::FlowSensorReport> reports;
   for (double fps : rates) {
     for (const auto& [width, height] : sizes) {
