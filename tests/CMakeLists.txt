@@ -50,7 +50,9 @@ set_tests_properties(live_browser PROPERTIES LABELS realtime SKIP_RETURN_CODE 77
 if(TARGET vorbench_sim AND TARGET vorbench_vision)
 add_test(NAME flow_latency
          COMMAND python3 ${CMAKE_SOURCE_DIR}/tests/flow_latency_test.py $<TARGET_FILE:vorbench>)
-set_tests_properties(flow_latency PROPERTIES LABELS unit TIMEOUT 600)
+# Mesa's OSMesa never frees its framebuffer records (sim/lsan_osmesa.supp): the sanitizer build.
+set_tests_properties(flow_latency PROPERTIES LABELS unit TIMEOUT 600
+  ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/sim/lsan_osmesa.supp")
 endif()
 
 # The official iCub head (robotology icub-models, found through VORBENCH_ICUB_MODELS; not part of
@@ -60,5 +62,6 @@ if(TARGET vorbench_sim AND TARGET vorbench_models)
 add_test(NAME icub_models_run
          COMMAND python3 ${CMAKE_SOURCE_DIR}/tests/icub_models_run_test.py
                  $<TARGET_FILE:vorbench> ${CMAKE_BINARY_DIR}/test_artefacts/icub_models_run)
-set_tests_properties(icub_models_run PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 900)
+set_tests_properties(icub_models_run PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 900
+  ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/sim/lsan_osmesa.supp")
 endif()
