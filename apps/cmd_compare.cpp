@@ -20,8 +20,28 @@ struct CliCompareOptions {
   std::vector<std::string> dirs;
   std::string out;
   bool batch = false, no_plots = false;
+  std::string trials;  // --trials FROM-TO
   CompareOptions options;
 };
+
+// --trials FROM-TO (or FROM-: to the last common trial).
+void parse_trial_range(const std::string& text, CompareOptions* o) {
+  if (text.empty()) return;
+  const auto dash = text.find('-');
+  int from = 0, to = 0;
+  char tail = 0;
+  const bool ok =
+      dash != std::string::npos &&
+      std::sscanf(text.substr(0, dash).c_str(), "%d%c", &from, &tail) == 1 && from >= 1 &&
+      (dash + 1 == text.size() ||
+       (std::sscanf(text.substr(dash + 1).c_str(), "%d%c", &to, &tail) == 1 && to >= from));
+  if (!ok)
+    throw std::invalid_argument("--trials " + text +
+                                ": not a trial range. Fix: FROM-TO with 1 <= FROM <= TO, e.g. "
+                                "--trials 201-300, or FROM- for the rest");
+  o->first_trial = from;
+  o->last_trial = to;
+}
 
 std::string default_out(const std::string& a, const std::string& b) {
   std::string name = fs::path(a).lexically_normal().filename().string();
@@ -69,6 +89,9 @@ const CommandRegistration kCompare{
       cmd->add_flag("--force", o->options.force,
                     "compare runs of different scenarios or schema versions anyway");
       cmd->add_flag("--no-plots", o->no_plots, "skip the figures");
+      cmd->add_option("--trials", o->trials,
+                      "FROM-TO: the per-trial verdicts over these trials only (e.g. 201-300: "
+                      "what two real-time runs learned, not their course)");
       CompareTolerances& t = o->options.tolerances;
       cmd->add_option("--tol-mae", t.mae_deg_s, "MAE: mean |diff| per trial, deg/s")
           ->check(non_negative_number())
@@ -103,6 +126,7 @@ const CommandRegistration kCompare{
         const std::string& a = o->dirs[0];
         const std::string& b = o->dirs[1];
         const std::string out = o->out.empty() ? default_out(a, b) : o->out;
+        parse_trial_range(o->trials, &o->options);
         bool failed = false;
         if (!o->batch) {
           const Comparison c = compare_run_dirs(a, b, o->options);

@@ -70,6 +70,9 @@ void check(const CheckArgs& args) {
   const int axis = motion.plane == vorbench::Plane::kHorizontal ? 2 : 0;      // neck yaw / pitch
   const int eye_axis = motion.plane == vorbench::Plane::kHorizontal ? 4 : 3;  // version / tilt
   int counted = 0, done = 0;
+  // How often the head's velocity sensor sends (its samples' own stamps), against the profile.
+  double last_sample_t = -1, sample_intervals_s = 0;
+  int sample_count = 0;
   auto last = std::chrono::steady_clock::now();
   const auto begin = last;
   vorbench::HeadState s = s0;
@@ -79,6 +82,14 @@ void check(const CheckArgs& args) {
       const double head = motion.velocity_deg_s(s.t_s + dt);
       (motion.plane == vorbench::Plane::kHorizontal ? c.version_deg_s : c.tilt_deg_s) = -head;
       s = backend.step(c, dt);
+      if (s.gyro_sample_t_s != last_sample_t) {
+        const double interval = s.gyro_sample_t_s - last_sample_t;
+        if (last_sample_t >= 0 && interval > 0 && interval < 0.5) {
+          sample_intervals_s += interval;
+          ++sample_count;
+        }
+        last_sample_t = s.gyro_sample_t_s;
+      }
       const auto now = std::chrono::steady_clock::now();
       max_period = std::max(max_period, std::chrono::duration<double>(now - last).count());
       last = now;
@@ -120,6 +131,21 @@ void check(const CheckArgs& args) {
     }
     std::printf("robot-check: measured slip RMS %.2f deg/s from the encoders, %s from the gyro\n",
                 std::sqrt(slip_enc_sq / counted), gyro_slip);
+  }
+  if (sample_count > 0) {
+    // The loop reads a sensor slower than its steps as samples (engine/sensed_motion.h); a
+    // period far from the profile's says the profile describes another board, or the board is
+    // overloaded.
+    const double period_ms = 1000 * sample_intervals_s / sample_count;
+    const double ratio = period_ms / profile.control_period_ms;
+    std::printf(
+        "robot-check: the head velocity's samples came every %.2f ms (mean of %d); the profile's "
+        "control_period_ms is %g%s\n",
+        period_ms, sample_count, profile.control_period_ms,
+        ratio > 1.5 || ratio < 1 / 1.5
+            ? ": WARNING, they differ by more than 1.5 x: fix control_period_ms in the profile, "
+              "or check the board's period and load"
+            : "");
   }
   for (const vorbench::robot::VelocityCheck& c : backend.velocity_checks()) {
     std::printf(

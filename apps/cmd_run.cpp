@@ -227,6 +227,8 @@ void print_result(const RunResult& r) {
       r.scenario.c_str(), r.last.gain, r.last.phase_deg, r.first.mae_deg_s, r.last.mae_deg_s,
       r.first.mae_deg_s > 0 ? 100.0 * r.last.mae_deg_s / r.first.mae_deg_s : 0.0,
       r.first.cf_rate_hz, r.last.cf_rate_hz, r.realtime_factor, r.out_dir.c_str());
+  if (!r.warning.empty())
+    std::fprintf(stderr, "[%s] WARNING: %s\n", r.scenario.c_str(), r.warning.c_str());
 }
 
 const CommandRegistration kRun{

@@ -25,6 +25,11 @@ struct HeadState {
   double eyes_deg[3] = {0, 0, 0};        // tilt, version, vergence
   double eyes_vel_deg_s[3] = {0, 0, 0};  // tilt, version, vergence
   double gyro_deg_s[3] = {0, 0, 0};      // head angular velocity about the pitch, roll, yaw axes
+  // When the reading in gyro_deg_s was sampled (the sensor's own clock, s). A head whose gyro is
+  // slower than the loop (a robot's IMU or encoders at 100 Hz against 2 ms steps) returns the
+  // same reading on several steps; the stamp tells the loop which steps bring a new sample.
+  // Negative: a new sample on every step (the kinematic and MuJoCo heads).
+  double gyro_sample_t_s = -1.0;
 
   // Head and eye(-in-head) velocity of a plane, in the convention above.
   double head_velocity_deg_s(Plane plane) const;  // from the neck's encoders

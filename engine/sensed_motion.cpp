@@ -34,13 +34,44 @@ SensedMotion::SensedMotion(const SensedMotionParams& p, double step) : params(p)
   params.validate();
 }
 
-void SensedMotion::update(double gyro_deg_s) {
+void SensedMotion::update(double gyro_deg_s, double interval_s) {
+  const double dt_s = interval_s > 0 ? interval_s : step_s;
+  const double previous = have_sample_ ? sample_deg_s_ : velocity_;
   // First sample: no derivative yet (the head starts at rest in every scenario).
-  const double raw_accel = samples_ > 0 ? (gyro_deg_s - velocity_) / step_s : 0.0;
+  slope_deg_s2_ = samples_ > 0 ? (gyro_deg_s - previous) / dt_s : 0.0;
+  sample_deg_s_ = gyro_deg_s;
+  sample_age_s_ = 0.0;
+  have_sample_ = true;
+  velocity_ = gyro_deg_s;
+  filter_acceleration();
+  advance();
+}
+
+void SensedMotion::hold() {
+  if (!have_sample_) {  // a loaded state: its last velocity and acceleration stand as the sample
+    sample_deg_s_ = velocity_;
+    slope_deg_s2_ = acceleration_;
+    sample_age_s_ = 0.0;
+    have_sample_ = true;
+  }
+  // Between samples the velocity goes on along the last two samples' slope (first-order hold),
+  // so the phase advances on every step, not in jumps of a sample interval (which would leave
+  // most granular states unvisited); past kMaxExtrapolation_s (a stalled sensor) it stays.
+  constexpr double kMaxExtrapolation_s = 0.05;
+  sample_age_s_ += step_s;
+  velocity_ = sample_deg_s_ + slope_deg_s2_ * std::min(sample_age_s_, kMaxExtrapolation_s);
+  filter_acceleration();
+  advance();
+}
+
+void SensedMotion::filter_acceleration() {
+  // The low-pass runs on every loop step, toward the slope of the last two samples.
   const double tau_s = params.accel_filter_ms * 1e-3;
   const double k_acc = tau_s > 0 ? 1.0 - std::exp(-step_s / tau_s) : 1.0;
-  acceleration_ += k_acc * (raw_accel - acceleration_);
-  velocity_ = gyro_deg_s;
+  acceleration_ += k_acc * (slope_deg_s2_ - acceleration_);
+}
+
+void SensedMotion::advance() {
   ++samples_;
   // Bias-corrected exponential window: the plain mean of the first samples until the window
   // is full, then the exponential average.

@@ -55,8 +55,17 @@ struct SensedMotionParams {
 struct SensedMotion {
   explicit SensedMotion(const SensedMotionParams& params, double step_s);
 
-  // One gyro sample (deg/s) per loop step.
-  void update(double gyro_deg_s);
+  // One loop step that brings a new gyro sample (deg/s), taken interval_s after the previous one
+  // (0: one loop step).
+  void update(double gyro_deg_s, double interval_s = 0.0);
+  // One loop step without a new sample (the gyro is slower than the loop): the velocity is
+  // extrapolated along the slope of the last two samples, the acceleration low-passed toward
+  // that slope. Differentiating the held staircase instead would give an acceleration of spikes
+  // (a 100 Hz gyro: zero on four steps of five, five times the true value on the fifth), and
+  // holding both would move the phase in jumps of a sample interval; either way the MF lead term
+  // and the granular states (most of them never visited, different ones each cycle) would carry
+  // the sampling into the network.
+  void hold();
 
   double velocity_deg_s() const { return velocity_; }
   double acceleration_deg_s2() const { return acceleration_; }
@@ -73,11 +82,18 @@ struct SensedMotion {
   double step_s;
 
  private:
+  void filter_acceleration();
+  void advance();  // the running windows and the phase, once per loop step
+
   long long samples_ = 0;
   double velocity_ = 0, acceleration_ = 0;
   double ms_velocity_ = 0, ms_acceleration_ = 0;
   double phase_ = 0;
   double radius_ = 0;
+  // The last sample, the slope to it from the one before, and its age: transient (a loaded
+  // state starts from its velocity and acceleration, see hold()).
+  bool have_sample_ = false;
+  double sample_deg_s_ = 0, slope_deg_s2_ = 0, sample_age_s_ = 0;
 };
 
 }  // namespace vorbench

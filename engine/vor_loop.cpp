@@ -228,7 +228,19 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
   const HeadState s = backend_.step(eye, step_s_);
   eye_deg_ = s.eye_position_deg(motion_.plane);
   if (!config_.loop.paper_inputs) {
-    sensed_.update(s.gyro_velocity_deg_s(motion_.plane));
+    // A gyro slower than the loop: only a step with a new sample is one (sensed_motion.h).
+    if (s.gyro_sample_t_s < 0) {
+      sensed_.update(s.gyro_velocity_deg_s(motion_.plane));
+    } else if (s.gyro_sample_t_s != last_gyro_sample_t_s_) {
+      const double interval_s = s.gyro_sample_t_s - last_gyro_sample_t_s_;
+      // The first sample, or a stamp from another clock (the backend changed source): one step.
+      sensed_.update(
+          s.gyro_velocity_deg_s(motion_.plane),
+          last_gyro_sample_t_s_ >= 0 && interval_s > 0 && interval_s < 0.5 ? interval_s : 0.0);
+      last_gyro_sample_t_s_ = s.gyro_sample_t_s;
+    } else {
+      sensed_.hold();
+    }
     const int states = config_.network.gc.states;
     const int state = sensed_.granular_state(states);
     const bool repeat = !sensed_history_.empty() && sensed_history_.back().gc_state == state;

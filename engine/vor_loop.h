@@ -176,6 +176,7 @@ class VorLoop {
     bool repeat = false;  // the same granular state as the sample before
   };
   SensedMotion sensed_;
+  double last_gyro_sample_t_s_ = -1.0;  // HeadState::gyro_sample_t_s of the last new sample
   std::vector<SensedSample> sensed_history_;
   long long mf_delay_steps_ = 0;  // the technological delay, in loop steps
   double period_s_ = 0;           // paper inputs: the clock's period (the motion's)

@@ -368,8 +368,21 @@ Comparison compare_runs(const RunData& a, const RunData& b, const CompareOptions
         " are compared, the rest of " + longer.dir + " is left out (not padded)");
   }
   if (!a.notes.empty() || !b.notes.empty()) c.partial = true;
+  std::size_t lo = 0, hi = n;
+  if (o.first_trial > 0 || o.last_trial > 0) {
+    lo = o.first_trial > 0 ? static_cast<std::size_t>(o.first_trial - 1) : 0;
+    hi = o.last_trial > 0 ? std::min(n, static_cast<std::size_t>(o.last_trial)) : n;
+    if (lo >= hi)
+      throw CompareRefused("--trials " + std::to_string(lo + 1) + "-" +
+                           std::to_string(o.last_trial > 0 ? o.last_trial : n) +
+                           " selects no trial: the runs have " + std::to_string(n) +
+                           " trials in common. Fix: give FROM-TO within 1-" + std::to_string(n));
+    c.notes.push_back("trials " + std::to_string(lo + 1) + "-" + std::to_string(hi) + " of " +
+                      std::to_string(n) + " compared (--trials); the weights and the trace are " +
+                      "the runs' ends");
+  }
   std::vector<double> d_mae, d_gain, d_phase, d_cf, d_slip;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = lo; i < hi; ++i) {
     const TrialRow& ra = a.trials[i];
     const TrialRow& rb = b.trials[i];
     TrialDiff d;
@@ -407,8 +420,8 @@ Comparison compare_runs(const RunData& a, const RunData& b, const CompareOptions
   std::string lag_why = c.trace.note;
   double phase_value = c.phase.mean_abs;
   double lag_value = std::fabs(c.trace.eye_lag_ms);
-  if (n > 0) {
-    const double ga = a.trials[n - 1].gain, gb = b.trials[n - 1].gain;
+  if (hi > lo) {
+    const double ga = a.trials[hi - 1].gain, gb = b.trials[hi - 1].gain;
     if (!(std::min(ga, gb) >= kMinGainForLag)) {
       lag_why = "held back: the last compared trial's gain is " + num(ga) + " in A and " + num(gb) +
                 " in B, below " + num(kMinGainForLag) +

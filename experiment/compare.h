@@ -48,6 +48,11 @@ struct CompareTolerances {
 struct CompareOptions {
   CompareTolerances tolerances;
   bool force = false;  // compare runs of different scenarios / schema versions anyway
+  // The per-trial statistics over trials first_trial..last_trial only (1-based, inclusive; 0:
+  // from the first, to the last common trial): two real-time runs, which are not reproducible
+  // step for step, are compared on what they learned (e.g. the last 100 trials), not on the
+  // course of their early overshoot. The weights and the last-trial trace are the runs' ends.
+  int first_trial = 0, last_trial = 0;
 };
 
 struct DiffStats {

@@ -166,6 +166,19 @@ std::atomic<int>& stop_signal() {
   return signal;
 }
 
+std::string realtime_behind_warning(const std::array<double, 5>& percent_at_level) {
+  const double behind = percent_at_level[2] + percent_at_level[3] + percent_at_level[4];
+  if (!(behind > 50.0)) return "";
+  char text[400];
+  std::snprintf(text, sizeof text,
+                "the network was behind the robot's clock for %.1f %% of the run (contingency "
+                "levels 2-4: learning off; levels 0-1 %.1f %%), so these trials do not show what "
+                "the model learns. Fix: give the run a core of its own (the machine was loaded), "
+                "see realtime.png",
+                behind, percent_at_level[0] + percent_at_level[1]);
+  return text;
+}
+
 std::string signal_name(int signal) {
   if (signal == SIGINT) return "SIGINT";
   if (signal == SIGTERM) return "SIGTERM";
@@ -397,6 +410,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
       summary.contingency_percent->assign(pct.begin(), pct.end());
       summary.steps_within_rt_bounds = loop.supervisor_log().fraction_within_bounds();
       summary.rtgap_ms = loop.effective_supervisor().rtgap_ms;
+      result.warning = realtime_behind_warning(pct);
     }
     if (slips) summary.slip_flow_deg_s = SlipFlow{result.slip_flow_first, result.slip_flow_last};
     summary.error_source = o.error_source;

@@ -9,6 +9,7 @@
 // while it is being written and the figures made by results/plot_run.py.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -87,6 +88,9 @@ struct RunResult {
   double wall_s = 0, realtime_factor = 0;
   double slip_flow_first = NAN, slip_flow_last = NAN;  // mean |slip| by optical flow, deg/s
   std::string video_path;                              // empty without --video
+  // Said beside the result: e.g. a real-time run that spent most of its time behind the robot's
+  // clock (contingency levels 2-4, learning off), whose trials do not show what the model learns.
+  std::string warning;
   int interrupted_by = 0;  // the signal that interrupted the run (0: none; see stop_signal())
 };
 
@@ -95,6 +99,10 @@ struct RunResult {
 // every trial and ends the run as interrupted (trials.csv up to the last trial done, summary.json
 // with "status": "interrupted", RUNNING removed); a batch starts no further scenario.
 std::atomic<int>& stop_signal();
+// The warning of a real-time run that spent most of its time (over 50 %) at contingency levels
+// 2-4 (the network behind the robot's clock, learning off); empty otherwise.
+std::string realtime_behind_warning(const std::array<double, 5>& percent_at_level);
+
 // "SIGINT", "SIGTERM", or "signal N".
 std::string signal_name(int signal);
 

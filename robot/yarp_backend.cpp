@@ -248,8 +248,10 @@ class YarpBackendImpl {
   // Joint velocities as the robot estimates them (stateExt:o), preferred to differentiating.
   std::array<double, kHeadAxes> ext_velocity_deg_s_{};
   Clock::time_point ext_received_{};
+  double ext_time_s_ = 0.0;  // the sender's stamp (envelope), else when it arrived
   std::array<double, 3> gyro_deg_s_{};
   Clock::time_point gyro_received_{};
+  double gyro_time_s_ = 0.0;
   bool have_gyro_ = false;
   // The cross-check: sums of the trial so far (while checking_), verdicts of the last trial.
   bool checking_ = false;
@@ -507,6 +509,7 @@ void YarpBackendImpl::on_state_ext(const Message& m, Clock::time_point received)
   std::lock_guard<std::mutex> lock(sample_mutex_);
   ext_velocity_deg_s_ = ext->velocity_deg_s;
   ext_received_ = received;
+  ext_time_s_ = m.envelope ? m.envelope->time_s : seconds(received.time_since_epoch());
 }
 
 void YarpBackendImpl::on_imu(const Message& m, Clock::time_point received) {
@@ -526,6 +529,7 @@ void YarpBackendImpl::on_imu(const Message& m, Clock::time_point received) {
     gyro_deg_s_[i] = options_.gyro_sign[i] * raw[axis];
   }
   gyro_received_ = received;
+  gyro_time_s_ = m.envelope ? m.envelope->time_s : seconds(received.time_since_epoch());
   have_gyro_ = true;
 }
 
@@ -558,14 +562,19 @@ HeadState YarpBackendImpl::to_head_state(const StateSample& s, double t_s) const
   const VelocitySource source = options_.velocity_source;
   const bool use_ext =
       source == VelocitySource::kStateExt || (source == VelocitySource::kAuto && ext_trusted_);
+  // The stamp of the reading that stands for the gyro (HeadState::gyro_sample_t_s): these
+  // streams come at the board's rate (100 Hz on an iCub), not at every loop step.
+  h.gyro_sample_t_s = s.robot_time_s;
   if (use_ext && Clock::now() - ext_received_ < std::chrono::milliseconds(50)) {
     for (int i = 0; i < 3; ++i) {
       h.neck_vel_deg_s[i] = ext_velocity_deg_s_[kNeckPitch + i];
       h.eyes_vel_deg_s[i] = ext_velocity_deg_s_[kEyesTilt + i];
     }
+    h.gyro_sample_t_s = ext_time_s_;
   }
   const bool use_gyro = have_gyro_ && (source == VelocitySource::kGyro ||
                                        (source == VelocitySource::kAuto && gyro_trusted_));
+  if (use_gyro) h.gyro_sample_t_s = gyro_time_s_;
   for (int i = 0; i < 3; ++i) {
     h.gyro_deg_s[i] = use_gyro ? gyro_deg_s_[i] : h.neck_vel_deg_s[i];
     if (source == VelocitySource::kGyro && have_gyro_) h.neck_vel_deg_s[i] = gyro_deg_s_[i];

@@ -99,6 +99,40 @@ TEST_F(CompareTest, FindsAnInjectedGainErrorDelayAndWeightOffset) {
   EXPECT_EQ(status(l, "phase per trial"), "pass");
 }
 
+// --trials FROM-TO: the per-trial statistics over those trials only, against the injected
+// error worked out for them; a range with no trial is refused with the fix.
+TEST_F(CompareTest, ATrialRangeComparesOnlyThoseTrials) {
+  test::SyntheticRun a;
+  a.write(dir("a"));
+  test::SyntheticRun b = a;
+  b.gain_error = 0.08;
+  b.write(dir("b"));
+  CompareOptions o;
+  o.first_trial = 5;
+  o.last_trial = 8;
+  const Comparison c = compare_run_dirs(dir("a"), dir("b"), o);
+  ASSERT_EQ(c.trials.size(), 4u);
+  EXPECT_EQ(c.trials.front().trial, 5);
+  EXPECT_EQ(c.gain.n, 4);
+  double expected = 0;
+  for (int k = 4; k < 8; ++k) expected += 0.08 * a.gain(k) / 4;
+  EXPECT_NEAR(c.gain.mean_abs, expected, 1e-9);
+  EXPECT_NEAR(c.gain.last, 0.08 * a.gain(7), 1e-9);
+  o.first_trial = 20;
+  o.last_trial = 30;
+  EXPECT_NE(error_of(dir("a"), dir("b"), o).find("selects no trial"), std::string::npos);
+}
+
+// A real-time run behind the robot's clock for most of its time says so; one that kept up does
+// not (levels 0 and 1 are the network ahead or within its slack, learning on).
+TEST(RealtimeWarning, SaysWhenMostOfTheRunWasAtLevelsTwoToFour) {
+  EXPECT_EQ(realtime_behind_warning({85.2, 14.8, 0.0, 0.0, 0.009}), "");
+  EXPECT_EQ(realtime_behind_warning({30, 25, 20, 20, 5}), "");  // 45 % behind
+  const std::string w = realtime_behind_warning({0.001, 0.2, 0.0, 0.5, 99.3});
+  EXPECT_NE(w.find("99.8 %"), std::string::npos) << w;
+  EXPECT_NE(w.find("a core of its own"), std::string::npos) << w;
+}
+
 TEST_F(CompareTest, AFractionalDelayIsFoundWithinASmallPartOfAStep) {
   test::SyntheticRun a;
   a.write(dir("a"));

@@ -83,6 +83,47 @@ Measured run_two_trials(YarpBackend& backend) {
   return m;
 }
 
+// The loop steps every 2 ms, the board sends every 20 ms here: the head state carries the stamp
+// of the sample that stands for the gyro, so that the loop can tell the steps with a new sample
+// from the repeats (engine/sensed_motion.h). Whichever source stands for it (the IMU, or the
+// encoders when the IMU and stateExt:o are faked), new stamps come at the board's period.
+TEST(SensedVelocity, TheHeadStateStampsItsGyroSampleAtTheBoardsPeriod) {
+  for (const Faults faults : {Faults{}, Faults{.fake_state_ext = true, .fake_gyro = true}}) {
+    NameServer ns("127.0.0.1", 0);
+    KinematicBackend head;
+    HeadEmulatorOptions eo = emulator_options(ns, faults);
+    eo.control_rate_hz = 50.0;
+    HeadEmulator emulator(head, eo);
+    emulator.start();
+    YarpBackend backend(backend_options(ns, VelocitySource::kAuto));
+    const HeadMotion motion = h30();
+    backend.start(motion);
+    double last = -1, first_new = -1, newest = -1;
+    int steps = 0, fresh = 0;
+    HeadState s;
+    for (int k = 0; k < 1000; ++k) {
+      EyeVelocityCommand c;
+      c.version_deg_s = -motion.velocity_deg_s(s.t_s + 0.002);
+      s = backend.step(c, 0.002);
+      if (s.t_s < 1.0) continue;  // after the first trial's check has chosen the sources
+      ++steps;
+      if (s.gyro_sample_t_s != last) {
+        if (last >= 0) {
+          ++fresh;
+          if (first_new < 0) first_new = last;
+          newest = s.gyro_sample_t_s;
+        }
+        last = s.gyro_sample_t_s;
+      }
+    }
+    backend.stop();
+    ASSERT_GT(fresh, 10) << "fake faults: " << faults.fake_state_ext;
+    // 1 s of 2 ms steps: about 500 steps and 50 new samples, 20 ms apart by their stamps.
+    EXPECT_NEAR((newest - first_new) / fresh, 0.020, 0.002) << faults.fake_state_ext;
+    EXPECT_LT(fresh, steps / 5) << faults.fake_state_ext;
+  }
+}
+
 TEST(SensedVelocity, AHealthyBoardsStateExtAndGyroAgreeAndAreUsed) {
   NameServer ns("127.0.0.1", 0);
   KinematicBackend head;
