@@ -61,9 +61,8 @@ double sweep_peak_velocity_deg_s(Plane plane, double f, double requested, bool* 
 
 std::string bode_csv(const std::vector<BodePoint>& points) {
   std::ostringstream os;
-  os << "condition,state,frequency_hz,peak_velocity_deg_s,peak_lowered,head_amplitude_deg,"
-        "settle_trials,measured_trials,gain,gain_sd,phase_deg,eye_lead_deg,gain_last,"
-        "phase_last_deg,run_dir\n";
+  for (int c = 0; c < kBodeCsvColumnCount; ++c)
+    os << kBodeCsvColumns[c] << (c + 1 < kBodeCsvColumnCount ? "," : "\n");
   for (const BodePoint& b : points) {
     std::string state = b.state;
     std::replace(state.begin(), state.end(), ',', ';');
@@ -75,6 +74,64 @@ std::string bode_csv(const std::vector<BodePoint>& points) {
        << b.run_dir << "\n";
   }
   return os.str();
+}
+
+std::vector<BodePoint> read_bode_csv(const std::string& given) {
+  const std::string path = fs::is_directory(given) ? (fs::path(given) / kBodeCsv).string() : given;
+  const std::string fix = "write it again with `vorbench sweep-frequency ... --out DIR --force`";
+  const std::vector<std::string> lines = read_csv_lines(path, fix);
+  const std::vector<std::string> header(std::begin(kBodeCsvColumns), std::end(kBodeCsvColumns));
+  if (split_csv(lines[0]) != header) {
+    std::string expected;
+    for (const std::string& h : header) expected += (expected.empty() ? "" : ",") + h;
+    throw RunFileError(path, 1,
+                       "header is '" + lines[0] + "', expected '" + expected +
+                           "' (not a frequency sweep's bode.csv). Fix: " + fix);
+  }
+  std::vector<BodePoint> points;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const int line = static_cast<int>(i) + 1;
+    const std::vector<std::string> f = csv_row(path, lines, i, header.size());
+    const auto number = [&](int c) {
+      return parse_csv_number(f[static_cast<std::size_t>(c)], path, line, kBodeCsvColumns[c],
+                              false);
+    };
+    const auto whole = [&](int c, double min) {
+      const double v = number(c);
+      if (v != std::floor(v) || v < min)
+        throw RunFileError(path, line,
+                           std::string("column '") + kBodeCsvColumns[c] + "' is '" +
+                               f[static_cast<std::size_t>(c)] + "', not a whole number >= " +
+                               num(min) + ". Fix: " + fix);
+      return static_cast<int>(v);
+    };
+    BodePoint b;
+    b.condition = f[0];
+    b.state = f[1];
+    b.run_dir = f[14];
+    if (b.condition.empty() || b.run_dir.empty())
+      throw RunFileError(path, line, "condition or run_dir is empty (malformed). Fix: " + fix);
+    b.frequency_hz = number(2);
+    if (!(b.frequency_hz > 0 && b.frequency_hz <= 5))
+      throw RunFileError(path, line,
+                         "frequency_hz is " + f[2] + ", outside (0, 5] Hz. Fix: " + fix);
+    b.peak_velocity_deg_s = number(3);
+    const int lowered = whole(4, 0);
+    if (lowered > 1)
+      throw RunFileError(path, line, "peak_lowered is " + f[4] + ", not 0 or 1. Fix: " + fix);
+    b.peak_lowered = lowered == 1;
+    b.head_amplitude_deg = number(5);
+    b.settle_trials = whole(6, 0);
+    b.measured_trials = whole(7, 1);
+    b.gain = number(8);
+    b.gain_sd = number(9);
+    b.phase_deg = number(10);
+    b.eye_lead_deg = number(11);
+    b.gain_last = number(12);
+    b.phase_last_deg = number(13);
+    points.push_back(std::move(b));
+  }
+  return points;
 }
 
 std::string bode_markdown(const SweepOptions& o, const std::vector<BodePoint>& points) {

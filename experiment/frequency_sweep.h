@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "experiment/run.h"
+#include "experiment/run_dir.h"
 
 namespace vorbench::experiment {
 
@@ -50,7 +51,20 @@ struct BodePoint {
 double sweep_peak_velocity_deg_s(Plane plane, double frequency_hz, double requested_deg_s,
                                  bool* lowered);
 
+// bode.csv's columns, in order: bode_csv writes them, read_bode_csv checks them (one definition).
+inline constexpr const char* kBodeCsvColumns[] = {
+    "condition",    "state",           "frequency_hz", "peak_velocity_deg_s", "peak_lowered",
+    "head_amplitude_deg", "settle_trials", "measured_trials", "gain",          "gain_sd",
+    "phase_deg",    "eye_lead_deg",    "gain_last",    "phase_last_deg",      "run_dir"};
+inline constexpr int kBodeCsvColumnCount = 15;
+inline constexpr const char* kBodeCsv = "bode.csv";
+
 std::string bode_csv(const std::vector<BodePoint>& points);
+// A sweep's bode.csv (the file, or the folder holding it), checked: the header, every row's
+// fields (finite numbers, frequencies in (0, 5] Hz, peak_lowered 0 or 1, whole trial counts, a
+// condition and a run directory), each line with its line end. Errors are RunFileErrors naming
+// the file and the line (experiment/run_dir.h). No row: a sweep stopped before its first point.
+std::vector<BodePoint> read_bode_csv(const std::string& path);
 std::string bode_markdown(const SweepOptions& options, const std::vector<BodePoint>& points);
 
 struct SweepResult {

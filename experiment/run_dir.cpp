@@ -44,9 +44,9 @@ constexpr int kTraceColumnCount = 9;
 // Traces written before eye position and quick phases were recorded have the first 7 columns.
 constexpr int kTraceColumnCountV1 = 7;
 
-std::string read_whole_file(const std::string& path) {
+std::string read_whole_file(const std::string& path, const std::string& fix = "rerun the scenario") {
   if (!fs::is_regular_file(path))
-    throw RunFileError(path, 0, "missing (the run did not write it; rerun the scenario)");
+    throw RunFileError(path, 0, "missing (the run did not write it; " + fix + ")");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw RunFileError(path, 0, "cannot be opened");
   std::ostringstream os;
@@ -54,17 +54,18 @@ std::string read_whole_file(const std::string& path) {
   return os.str();
 }
 
-// The lines of a text file that must end with a line end (a file cut off mid-line is truncated).
-std::vector<std::string> read_lines(const std::string& path) {
-  const std::string text = read_whole_file(path);
-  if (text.empty()) throw RunFileError(path, 0, "empty file (truncated; rerun the scenario)");
+}  // namespace
+
+std::vector<std::string> read_csv_lines(const std::string& path, const std::string& fix) {
+  const std::string text = read_whole_file(path, fix);
+  if (text.empty()) throw RunFileError(path, 0, "empty file (truncated; " + fix + ")");
   std::vector<std::string> lines;
   std::size_t begin = 0;
   while (begin < text.size()) {
     const std::size_t end = text.find('\n', begin);
     if (end == std::string::npos) {
       throw RunFileError(path, static_cast<int>(lines.size()) + 1,
-                         "truncated: the last line has no line end; rerun the scenario");
+                         "truncated: the last line has no line end; " + fix);
     }
     std::string line = text.substr(begin, end - begin);
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -86,7 +87,6 @@ std::vector<std::string> split_csv(const std::string& line) {
   }
 }
 
-// Row i of a CSV file's `lines` (line i + 1 of the file) as exactly `count` fields.
 std::vector<std::string> csv_row(const std::string& path, const std::vector<std::string>& lines,
                                  std::size_t i, std::size_t count) {
   std::vector<std::string> f = split_csv(lines[i]);
@@ -97,9 +97,8 @@ std::vector<std::string> csv_row(const std::string& path, const std::vector<std:
   return f;
 }
 
-// A finite number, or NaN for an empty field when `may_be_empty`.
-double parse_field(const std::string& field, const std::string& path, int line,
-                   const std::string& column, bool may_be_empty) {
+double parse_csv_number(const std::string& field, const std::string& path, int line,
+                        const std::string& column, bool may_be_empty) {
   if (field.empty()) {
     if (may_be_empty) return NAN;
     throw RunFileError(path, line, "column '" + column + "' is empty (truncated or malformed)");
@@ -115,6 +114,8 @@ double parse_field(const std::string& field, const std::string& path, int line,
                            "', not a finite number (the run diverged or the file is damaged)");
   return v;
 }
+
+namespace {
 
 // Every file of the layout (run_file::kYarpSession, a folder, aside).
 const char* kLayoutFiles[] = {
@@ -678,7 +679,7 @@ RunSummary read_summary(const std::string& path) {
 }
 
 std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column) {
-  const auto lines = read_lines(path);
+  const auto lines = read_csv_lines(path);
   const auto header = split_csv(lines[0]);
   const std::string expected = joined(kTrialColumns, kTrialColumnCount);
   bool ok = header.size() >= kTrialColumnCount;
@@ -713,7 +714,7 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
     const int line = static_cast<int>(i) + 1;
     const auto f = csv_row(path, lines, i, header.size());
     TrialRow r;
-    const double trial = parse_field(f[0], path, line, "trial", false);
+    const double trial = parse_csv_number(f[0], path, line, "trial", false);
     r.trial = static_cast<int>(trial);
     // A run continued from a saved state (--load-state) goes on from its source's trials.
     const double expected = rows.empty() ? std::max(1.0, std::floor(trial)) : rows.back().trial + 1;
@@ -725,21 +726,21 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
     // The VOR metrics are always measured; network columns are empty for recorded sessions.
     double* network[] = {&r.cf_rate_hz, &r.pc_rate_hz, &r.vn_rate_hz, &r.mean_pfpc_nS,
                          &r.mean_mfvn_nS};
-    r.mae_deg_s = parse_field(f[1], path, line, kTrialColumns[1], false);
-    r.gain = parse_field(f[2], path, line, kTrialColumns[2], false);
-    r.phase_deg = parse_field(f[3], path, line, kTrialColumns[3], false);
+    r.mae_deg_s = parse_csv_number(f[1], path, line, kTrialColumns[1], false);
+    r.gain = parse_csv_number(f[2], path, line, kTrialColumns[2], false);
+    r.phase_deg = parse_csv_number(f[3], path, line, kTrialColumns[3], false);
     for (int c = 0; c < 5; ++c)
-      *network[c] = parse_field(f[4 + c], path, line, kTrialColumns[4 + c], true);
-    if (slip) r.slip_flow_deg_s = parse_field(f[9], path, line, kSlipColumn, true);
+      *network[c] = parse_csv_number(f[4 + c], path, line, kTrialColumns[4 + c], true);
+    if (slip) r.slip_flow_deg_s = parse_csv_number(f[9], path, line, kSlipColumn, true);
     if (eye) {
-      r.quick_phases = parse_field(f[eye_at], path, line, kQuickPhasesColumn, false);
-      r.eye_limit_fraction = parse_field(f[eye_at + 1], path, line, kEyeLimitColumn, false);
+      r.quick_phases = parse_csv_number(f[eye_at], path, line, kQuickPhasesColumn, false);
+      r.eye_limit_fraction = parse_csv_number(f[eye_at + 1], path, line, kEyeLimitColumn, false);
     }
-    if (ratio) r.slip_ratio = parse_field(f[ratio_at], path, line, kSlipRatioColumn, false);
+    if (ratio) r.slip_ratio = parse_csv_number(f[ratio_at], path, line, kSlipRatioColumn, false);
     for (std::size_t c = 0; c < components; ++c)
       r.components.emplace_back(
-          parse_field(f[ratio_at + 1 + 2 * c], path, line, header[ratio_at + 1 + 2 * c], false),
-          parse_field(f[ratio_at + 2 + 2 * c], path, line, header[ratio_at + 2 + 2 * c], false));
+          parse_csv_number(f[ratio_at + 1 + 2 * c], path, line, header[ratio_at + 1 + 2 * c], false),
+          parse_csv_number(f[ratio_at + 2 + 2 * c], path, line, header[ratio_at + 2 + 2 * c], false));
     rows.push_back(r);
   }
   if (has_slip_column) *has_slip_column = slip;
@@ -747,7 +748,7 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
 }
 
 TrialTrace read_trace(const std::string& path) {
-  const auto lines = read_lines(path);
+  const auto lines = read_csv_lines(path);
   const std::string expected = joined(kTraceColumns, kTraceColumnCount);
   const std::string expected_v1 = joined(kTraceColumns, kTraceColumnCountV1);
   if (lines[0] != expected && lines[0] != expected_v1)
@@ -762,7 +763,7 @@ TrialTrace read_trace(const std::string& path) {
     const int line = static_cast<int>(i) + 1;
     const auto f = csv_row(path, lines, i, n_columns);
     for (std::size_t c = 0; c < n_columns; ++c)
-      columns[c]->push_back(parse_field(f[c], path, line, kTraceColumns[c], c >= 4));
+      columns[c]->push_back(parse_csv_number(f[c], path, line, kTraceColumns[c], c >= 4));
     if (t.t_s.size() > 1 && t.t_s.back() <= t.t_s[t.t_s.size() - 2])
       throw RunFileError(path, line, "t_s must increase from row to row");
   }
@@ -771,7 +772,7 @@ TrialTrace read_trace(const std::string& path) {
 
 std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& network) {
   const NetworkParams params = network.scaled();  // the sizes at network.scale
-  const auto lines = read_lines(path);
+  const auto lines = read_csv_lines(path);
   if (lines[0] != "t_s,population,neuron")
     throw RunFileError(path, 1, "header is '" + lines[0] + "', expected 't_s,population,neuron'");
   const int groups = 2 * params.cells_per_group;  // PC, IO and VN: agonist and antagonist
@@ -785,14 +786,14 @@ std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& 
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const int line = static_cast<int>(i) + 1;
     const auto f = csv_row(path, lines, i, 3);
-    const double t_s = parse_field(f[0], path, line, "t_s", false);
+    const double t_s = parse_csv_number(f[0], path, line, "t_s", false);
     const auto* found = std::find_if(std::begin(sizes), std::end(sizes), [&](const auto& p) {
       return f[1] == population_name(p.first);
     });
     if (found == std::end(sizes))
       throw RunFileError(path, line,
                          "unknown population '" + f[1] + "', expected MF, GC, PC, IO or VN");
-    const double neuron = parse_field(f[2], path, line, "neuron", false);
+    const double neuron = parse_csv_number(f[2], path, line, "neuron", false);
     if (neuron < 0 || neuron >= found->second || neuron != std::floor(neuron))
       throw RunFileError(
           path, line,
@@ -803,7 +804,7 @@ std::vector<SpikeRow> read_spikes(const std::string& path, const NetworkParams& 
 }
 
 std::vector<SupervisorLog::Sample> read_realtime(const std::string& path) {
-  const auto lines = read_lines(path);
+  const auto lines = read_csv_lines(path);
   const std::string header = "wall_s,st_net_minus_rt_ms,level,speed";
   if (lines[0] != header)
     throw RunFileError(path, 1, "header is '" + lines[0] + "', expected '" + header + "'");
@@ -812,13 +813,13 @@ std::vector<SupervisorLog::Sample> read_realtime(const std::string& path) {
     const int line = static_cast<int>(i) + 1;
     const auto f = csv_row(path, lines, i, 4);
     SupervisorLog::Sample s{};
-    s.wall_s = parse_field(f[0], path, line, "wall_s", false);
-    s.gap_ms = parse_field(f[1], path, line, "st_net_minus_rt_ms", false);
-    const double level = parse_field(f[2], path, line, "level", false);
+    s.wall_s = parse_csv_number(f[0], path, line, "wall_s", false);
+    s.gap_ms = parse_csv_number(f[1], path, line, "st_net_minus_rt_ms", false);
+    const double level = parse_csv_number(f[2], path, line, "level", false);
     if (level < 0 || level > 4 || level != std::floor(level))
       throw RunFileError(path, line, "column 'level' is '" + f[2] + "', expected 0..4");
     s.level = static_cast<int>(level);
-    s.speed = parse_field(f[3], path, line, "speed", false);
+    s.speed = parse_csv_number(f[3], path, line, "speed", false);
     if (!samples.empty() && s.wall_s < samples.back().wall_s)
       throw RunFileError(path, line, "wall_s must not decrease from row to row");
     samples.push_back(s);

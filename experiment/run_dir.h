@@ -187,6 +187,21 @@ struct RunData {
   std::vector<std::string> notes;  // what was found wrong but readable (e.g. cut short)
 };
 
+// The rules every reader of the program's CSV tables shares (trials.csv, trace_*.csv, spikes,
+// realtime.csv, a frequency sweep's bode.csv): a file of lines each with its line end (a last
+// line without one is truncated; `fix` says how to write the file again), comma-separated fields,
+// each row exactly as many fields as the header, numbers finite. Every error is a RunFileError
+// naming the file and the line.
+std::vector<std::string> read_csv_lines(const std::string& path,
+                                        const std::string& fix = "rerun the scenario");
+std::vector<std::string> split_csv(const std::string& line);
+// Row i of a file's `lines` (line i + 1 of the file) as exactly `count` fields.
+std::vector<std::string> csv_row(const std::string& path, const std::vector<std::string>& lines,
+                                 std::size_t i, std::size_t count);
+// A finite number, or NaN for an empty field when `may_be_empty`.
+double parse_csv_number(const std::string& field, const std::string& path, int line,
+                        const std::string& column, bool may_be_empty);
+
 RunSummary read_summary(const std::string& path);
 // trials.csv: the header, trial numbers 1, 2, ..., every row complete.
 std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column);

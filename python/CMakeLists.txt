@@ -28,16 +28,29 @@ foreach(file ${VORBENCH_PYTHON_FILES})
                      DEPENDS ${file} VERBATIM)
   list(APPEND VORBENCH_PYTHON_COPIES ${copy})
 endforeach()
+# BUILD_PYTHON: the interpreter the build found numpy for (the package names it when another one
+# lacks numpy; python/install.py checks an interpreter's ABI against _core's).
 file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/vorbench/_paths.py.in"
-     "SOURCE_DIR = \"@CMAKE_SOURCE_DIR@\"\n")
+     "SOURCE_DIR = \"@CMAKE_SOURCE_DIR@\"\nBUILD_PYTHON = \"@Python_EXECUTABLE@\"\n")
 configure_file("${CMAKE_CURRENT_BINARY_DIR}/vorbench/_paths.py.in"
                "${CMAKE_CURRENT_BINARY_DIR}/vorbench/_paths.py" @ONLY)
 add_custom_target(vorbench_python ALL DEPENDS ${VORBENCH_PYTHON_COPIES} vorbench_python_core)
 
-# The package's tests (unittest, Debian's interpreter): the CLI's bytes from a Python run, every
-# reader on every file the CLI writes, bad files, the interpreter lock released, the examples.
+# The package's tests (pytest, Debian's interpreter, which has numpy): the CLI's bytes from a
+# Python run, every reader on every file the CLI writes, bad files, the interpreter lock released,
+# the examples. The cases are unittest classes; pytest collects them and fails on any failure.
 add_test(NAME python_package
-         COMMAND ${Python_EXECUTABLE} -m unittest discover -v -s ${CMAKE_CURRENT_SOURCE_DIR}/tests
-                 -t ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+         COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tests)
 set_tests_properties(python_package PROPERTIES LABELS unit TIMEOUT 900
   ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};VORBENCH_PROGRAM=$<TARGET_FILE:vorbench>;VORBENCH_TEST_DIR=${CMAKE_BINARY_DIR}/test_artefacts/python")
+
+# The acceptance line with the python3 first on PATH (which may be another interpreter than the
+# build's, without numpy): set up with python/install.py into a scratch site folder, then
+# `python3 -c "import vorbench; print(vorbench.Run(DIR).summary['last']['gain'])"` on a run the
+# program makes, its printed gain against summary.json read with json.
+add_test(NAME python_path_interpreter
+         COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/path_interpreter_check.py)
+set_tests_properties(python_path_interpreter PROPERTIES LABELS unit TIMEOUT 300
+  SKIP_RETURN_CODE 77
+  ENVIRONMENT "VORBENCH_PROGRAM=$<TARGET_FILE:vorbench>;VORBENCH_BUILD_PYTHON=${Python_EXECUTABLE};VORBENCH_PYTHON_DIR=${CMAKE_CURRENT_BINARY_DIR};VORBENCH_TEST_DIR=${CMAKE_BINARY_DIR}/test_artefacts/python_path")

@@ -20,6 +20,7 @@
 #include "engine/state_io.h"
 #include "engine/vor_loop.h"
 #include "experiment/backend_registry.h"
+#include "experiment/frequency_sweep.h"
 #include "experiment/run.h"
 #include "experiment/run_dir.h"
 #include "experiment/scenario.h"
@@ -367,6 +368,32 @@ py::dict sweep_table_columns(const std::string& sweep_dir, bool fresh) {
   return d;
 }
 
+// A frequency sweep's bode.csv (experiment/frequency_sweep.h's reader) as a list of dicts, a row
+// each, keyed by the file's column names: plain Python values, no numpy needed.
+py::list bode_points(const std::string& path) {
+  py::list rows;
+  for (const experiment::BodePoint& b : experiment::read_bode_csv(path)) {
+    py::dict d;
+    d["condition"] = b.condition;
+    d["state"] = b.state;
+    d["frequency_hz"] = b.frequency_hz;
+    d["peak_velocity_deg_s"] = b.peak_velocity_deg_s;
+    d["peak_lowered"] = b.peak_lowered;
+    d["head_amplitude_deg"] = b.head_amplitude_deg;
+    d["settle_trials"] = b.settle_trials;
+    d["measured_trials"] = b.measured_trials;
+    d["gain"] = b.gain;
+    d["gain_sd"] = b.gain_sd;
+    d["phase_deg"] = b.phase_deg;
+    d["eye_lead_deg"] = b.eye_lead_deg;
+    d["gain_last"] = b.gain_last;
+    d["phase_last_deg"] = b.phase_last_deg;
+    d["run_dir"] = b.run_dir;
+    rows.append(d);
+  }
+  return rows;
+}
+
 }  // namespace
 }  // namespace vorbench::python
 
@@ -499,6 +526,13 @@ PYBIND11_MODULE(_core, m) {
   m.def(
       "sweep_csv", [](const std::string& sweep_dir) { return ex::sweep_csv(sweep_dir); },
       py::arg("sweep_dir"), "the text `vorbench sweep report` writes into sweep.csv now");
+
+  std::vector<std::string> bode_columns(std::begin(ex::kBodeCsvColumns),
+                                        std::end(ex::kBodeCsvColumns));
+  m.attr("BODE_COLUMNS") = bode_columns;
+  m.attr("BODE_CSV") = ex::kBodeCsv;
+  m.def("read_bode_csv", &bode_points, py::arg("path"),
+        "a frequency sweep's bode.csv (the file or its folder), checked, as a list of dicts");
 
   // The engine.
   py::class_<PyNetwork>(m, "Network")

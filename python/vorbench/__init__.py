@@ -12,26 +12,52 @@ The files are read by the program's own C++ readers (experiment/run_dir.h), so t
 the program accept and refuse the same files with the same messages. Docs: docs/python.md.
 """
 
+import functools
 import json
 import os
 import sys
 import time
 
-import numpy as np
-
 from . import _core
 from ._core import RunFileError, ScenarioError, StateFileError  # noqa: F401 (the errors)
-from ._paths import SOURCE_DIR
+from ._paths import BUILD_PYTHON, SOURCE_DIR
 
-__all__ = ["Run", "Batch", "Sweep", "Experiment", "Network", "RunFileError", "ScenarioError",
-           "StateFileError", "SCENARIOS_DIR", "figures"]
+__all__ = ["Run", "Batch", "Sweep", "FrequencySweep", "Experiment", "Network", "RunFileError",
+           "ScenarioError", "StateFileError", "SCENARIOS_DIR", "figures"]
 
 SCENARIOS_DIR = os.path.join(SOURCE_DIR, "scenarios")
 _FILES = _core.RUN_FILES
 
 
+# numpy is imported when an array is asked for, not with the package: the readers of a run's
+# summary, status and config, of a batch's runs and of a sweep's manifest and status work in an
+# interpreter without numpy (a pyenv python3 first on PATH).
+def _numpy(what):
+    """numpy, or an ImportError naming `what` needs it, this interpreter and the build's."""
+    try:
+        import numpy
+    except ImportError:
+        raise ImportError(
+            f"vorbench: {what} gives numpy arrays, and this interpreter ({sys.executable}, "
+            f"Python {sys.version.split()[0]}) has no numpy. The package was built with "
+            f"{BUILD_PYTHON}, which has it. Fix: run this with {BUILD_PYTHON} (after "
+            f"`{BUILD_PYTHON} python/install.py`), or install numpy into {sys.executable}; "
+            "summary, status and config need no numpy") from None
+    return numpy
+
+
+def _needs_numpy(method):
+    """Checks for numpy before the C++ side makes an array (pybind11 imports it then)."""
+    @functools.wraps(method)
+    def checked(self, *args, **kwargs):
+        _numpy(f"{type(self).__name__}.{method.__name__}")
+        return method(self, *args, **kwargs)
+    return checked
+
+
 def _table(columns):
     """{column: array} as a pandas DataFrame when pandas is there, else a numpy record array."""
+    np = _numpy("a table")
     try:
         import pandas
     except ImportError:
@@ -81,18 +107,22 @@ class Run:
         return _core.read_run_notes(self.path)
 
     @property
+    @_needs_numpy
     def trials(self):
         """trials.csv: one row per trial (trial, mae_deg_s, gain, phase_deg, cf_rate_hz, ...)."""
         return _table(_core.read_trials(self._file("trials")))
 
+    @_needs_numpy
     def trial_columns(self):
         """trials.csv as {column: numpy array}."""
         return _core.read_trials(self._file("trials"))
 
+    @_needs_numpy
     def trace(self, part="last"):
         """trace_first.csv or trace_last.csv as {column: numpy array}."""
         return _core.read_trace(self._file("trace_" + _which(part, "trace")))
 
+    @_needs_numpy
     def spikes(self, part="last", population=None):
         """spikes_first.csv or spikes_last.csv as {t_s, population, neuron}; `population` (MF,
         GC, PC, IO or VN) keeps that population's spikes."""
@@ -102,6 +132,7 @@ class Run:
         chosen = spikes["population"] == population
         return {name: column[chosen] for name, column in spikes.items()}
 
+    @_needs_numpy
     def weights(self, synapse="pfpc", when="end"):
         """weights_{pfpc,mfvn}_{start,end}.npy: float32, GC x PC (pfpc) or MF x VN (mfvn)."""
         if synapse not in ("pfpc", "mfvn") or when not in ("start", "end"):
@@ -109,6 +140,7 @@ class Run:
                              "'start' or 'end'")
         return _core.read_npy(self._file(f"weights_{synapse}_{when}"))
 
+    @_needs_numpy
     def realtime(self):
         """realtime.csv (realtime runs) as {wall_s, st_net_minus_rt_ms, level, speed}."""
         return _core.read_realtime(self._file("realtime"))
@@ -178,6 +210,7 @@ class Batch:
             rows["phase_last_deg"].append(number(last, "phase_deg"))
             rows["cf_first_hz"].append(number(first, "cf_rate_hz"))
             rows["cf_last_hz"].append(number(last, "cf_rate_hz"))
+        np = _numpy("Batch.table")
         return _table({k: np.array(v) for k, v in rows.items()})
 
 
@@ -212,6 +245,7 @@ class Sweep:
         states = self.states()
         return {state: states.count(state) for state in self.STATES}
 
+    @_needs_numpy
     def table(self, fresh=False):
         """sweep.csv, one row per run (index, scenario, status, seed, the swept keys, the first
         and last MAE, the ratio, the last gain and phase, the first and last CF rate,
@@ -225,6 +259,66 @@ class Sweep:
         return Run(os.path.join(self.path, "runs", line["run_dir"]))
 
 
+class FrequencySweep:
+    """A `vorbench sweep-frequency` folder (experiment/frequency_sweep.h): bode.csv, read and
+    checked by the program's reader, and a run directory per condition and frequency.
+
+    `.points` is bode.csv's rows as dicts (condition, state, frequency_hz, peak_velocity_deg_s,
+    peak_lowered, head_amplitude_deg, settle_trials, measured_trials, gain, gain_sd, phase_deg,
+    eye_lead_deg, gain_last, phase_last_deg, run_dir); no numpy needed."""
+
+    COLUMNS = tuple(_core.BODE_COLUMNS)
+    _DTYPES = {"condition": str, "state": str, "run_dir": str, "peak_lowered": bool,
+               "settle_trials": int, "measured_trials": int}
+
+    def __init__(self, path):
+        self.path = os.fspath(path)
+        if not os.path.isdir(self.path):
+            raise RunFileError(f"{self.path}: not a directory (give the --out folder of "
+                               "`vorbench sweep-frequency`)")
+        self.points = _core.read_bode_csv(os.path.join(self.path, _core.BODE_CSV))
+
+    def __repr__(self):
+        return (f"FrequencySweep({self.path!r}: {len(self.points)} points, conditions "
+                f"{', '.join(self.conditions)})")
+
+    def __len__(self):
+        return len(self.points)
+
+    @property
+    def conditions(self):
+        """The curves, in the file's order: "untrained" and each state's label."""
+        return list(dict.fromkeys(p["condition"] for p in self.points))
+
+    @property
+    def frequencies_hz(self):
+        return sorted({p["frequency_hz"] for p in self.points})
+
+    @_needs_numpy
+    def table(self, condition=None):
+        """bode.csv as a table, its columns in the file's order (a DataFrame when pandas is
+        there, else a numpy record array); `condition` keeps one curve."""
+        np = _numpy("FrequencySweep.table")
+        rows = [p for p in self.points if condition is None or p["condition"] == condition]
+        if condition is not None and not rows:
+            raise KeyError(f"{condition!r}: not a condition of {self.path} (it has "
+                           f"{', '.join(self.conditions)})")
+        columns = {}
+        for name in self.COLUMNS:
+            values = [p[name] for p in rows]
+            columns[name] = np.array(values, dtype=self._DTYPES.get(name, float))
+        return _table(columns)
+
+    def run(self, index):
+        """Point `index`'s run directory (the run at that frequency) as a Run."""
+        return Run(os.path.join(self.path, self.points[index]["run_dir"]))
+
+    @property
+    def runs(self):
+        """Every point's Run, in the file's order."""
+        return [self.run(i) for i in range(len(self.points))]
+
+
 class Network:
     """The engine alone (engine/network.h): the network of a scenario's parameters plus
     `overrides` ({dotted key: value}, checked like `--set`), seeded by the scenario's seed (or
@@ -232,6 +326,7 @@ class Network:
     read-only numpy views of the network's own storage (no copy)."""
 
     def __init__(self, scenario="h30", overrides=None, seed=None, scenarios_dir=None):
+        _numpy("Network")
         self._net = _core.Network(os.fspath(scenario), scenarios_dir or SCENARIOS_DIR,
                                   _sets(overrides), seed)
         self._last_ms = self._net.time_ms
@@ -354,6 +449,7 @@ class Experiment:
         return done
 
     @property
+    @_needs_numpy
     def trials(self):
         """The trials so far as trials.csv has them (DataFrame, else numpy record array)."""
         return _table(self._run.trials())
@@ -362,15 +458,18 @@ class Experiment:
         """trials.csv's text of the trials so far."""
         return self._run.trials_csv()
 
+    @_needs_numpy
     def trace(self, part="last"):
         part = _which(part, "trace")
         return self._run.trace_last() if part == "last" else self._run.trace_first()
 
+    @_needs_numpy
     def spikes(self, part="last"):
         """Spikes of the first trial, or of the scenario's last trial (empty until it ran)."""
         part = _which(part, "spikes")
         return self._run.spikes_last() if part == "last" else self._run.spikes_first()
 
+    @_needs_numpy
     def weights(self, synapse="pfpc"):
         """The weights now, nS: a read-only view, GC x PC (pfpc) or MF x VN (mfvn)."""
         if synapse == "pfpc":
