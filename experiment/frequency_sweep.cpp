@@ -49,37 +49,9 @@ double wrap_lead(double phase_deg) {
   return lead;
 }
 
-}  // namespace
-
-double sweep_peak_velocity_deg_s(Plane plane, double f, double requested, bool* lowered) {
-  const NeckRange range = neck_range(plane);
-  const double limit_deg = std::min(-range.min_deg, range.max_deg);
-  const double allowed = 0.95 * limit_deg * 2.0 * std::numbers::pi * f;
-  *lowered = requested > allowed;
-  return *lowered ? allowed : requested;
-}
-
-std::string bode_csv(const std::vector<BodePoint>& points) {
-  std::ostringstream os;
-  for (int c = 0; c < kBodeCsvColumnCount; ++c)
-    os << kBodeCsvColumns[c] << (c + 1 < kBodeCsvColumnCount ? "," : "\n");
-  for (const BodePoint& b : points) {
-    std::string state = b.state;
-    std::replace(state.begin(), state.end(), ',', ';');
-    os << b.condition << "," << state << "," << num(b.frequency_hz) << ","
-       << num(b.peak_velocity_deg_s) << "," << (b.peak_lowered ? 1 : 0) << ","
-       << num(b.head_amplitude_deg) << "," << b.settle_trials << "," << b.measured_trials << ","
-       << num(b.gain) << "," << num(b.gain_sd) << "," << num(b.phase_deg) << ","
-       << num(b.eye_lead_deg) << "," << num(b.gain_last) << "," << num(b.phase_last_deg) << ","
-       << b.run_dir << "\n";
-  }
-  return os.str();
-}
-
-std::vector<BodePoint> read_bode_csv(const std::string& given) {
-  const std::string path = fs::is_directory(given) ? (fs::path(given) / kBodeCsv).string() : given;
-  const std::string fix = "write it again with `vorbench sweep-frequency ... --out DIR --force`";
-  const std::vector<std::string> lines = read_csv_lines(path, fix);
+std::vector<BodePoint> parse_bode_lines(const std::string& path,
+                                        const std::vector<std::string>& lines,
+                                        const std::string& fix) {
   const std::vector<std::string> header(std::begin(kBodeCsvColumns), std::end(kBodeCsvColumns));
   if (split_csv(lines[0]) != header) {
     std::string expected;
@@ -132,6 +104,45 @@ std::vector<BodePoint> read_bode_csv(const std::string& given) {
     points.push_back(std::move(b));
   }
   return points;
+}
+
+}  // namespace
+
+double sweep_peak_velocity_deg_s(Plane plane, double f, double requested, bool* lowered) {
+  const NeckRange range = neck_range(plane);
+  const double limit_deg = std::min(-range.min_deg, range.max_deg);
+  const double allowed = 0.95 * limit_deg * 2.0 * std::numbers::pi * f;
+  *lowered = requested > allowed;
+  return *lowered ? allowed : requested;
+}
+
+std::string bode_csv(const std::vector<BodePoint>& points) {
+  std::ostringstream os;
+  for (int c = 0; c < kBodeCsvColumnCount; ++c)
+    os << kBodeCsvColumns[c] << (c + 1 < kBodeCsvColumnCount ? "," : "\n");
+  for (const BodePoint& b : points) {
+    std::string state = b.state;
+    std::replace(state.begin(), state.end(), ',', ';');
+    os << b.condition << "," << state << "," << num(b.frequency_hz) << ","
+       << num(b.peak_velocity_deg_s) << "," << (b.peak_lowered ? 1 : 0) << ","
+       << num(b.head_amplitude_deg) << "," << b.settle_trials << "," << b.measured_trials << ","
+       << num(b.gain) << "," << num(b.gain_sd) << "," << num(b.phase_deg) << ","
+       << num(b.eye_lead_deg) << "," << num(b.gain_last) << "," << num(b.phase_last_deg) << ","
+       << b.run_dir << "\n";
+  }
+  return os.str();
+}
+
+std::vector<BodePoint> read_bode_csv(const std::string& given) {
+  const std::string path = fs::is_directory(given) ? (fs::path(given) / kBodeCsv).string() : given;
+  const std::string fix = "write it again with `vorbench sweep-frequency ... --out DIR --force`";
+  try {
+    return parse_bode_lines(path, read_csv_lines(path, fix), fix);
+  } catch (const RunFileError& e) {
+    // The shared CSV rules' errors (fields, numbers) get the sweep's fix, if they have none.
+    if (e.message().find(fix) != std::string::npos) throw;
+    throw RunFileError(e.file(), e.line(), e.message() + ". Fix: " + fix);
+  }
 }
 
 std::string bode_markdown(const SweepOptions& o, const std::vector<BodePoint>& points) {

@@ -181,7 +181,10 @@ std::string joined(const char* const* names, int count) {
 }  // namespace
 
 RunFileError::RunFileError(const std::string& file, int line, const std::string& message)
-    : std::runtime_error(location(file, line) + ": " + message), file_(file), line_(line) {}
+    : std::runtime_error(location(file, line) + ": " + message),
+      file_(file),
+      line_(line),
+      message_(message) {}
 
 std::string json_number(double v) { return std::isfinite(v) ? format_number(v) : "null"; }
 

@@ -58,10 +58,12 @@ class RunFileError : public std::runtime_error {
   RunFileError(const std::string& file, int line, const std::string& message);
   const std::string& file() const { return file_; }
   int line() const { return line_; }  // 0: the whole file
+  const std::string& message() const { return message_; }  // without the file and line
 
  private:
   std::string file_;
   int line_;
+  std::string message_;
 };
 
 // JSON values as every writer writes them (numbers by format_number, null for NaN/inf).

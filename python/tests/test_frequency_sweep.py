@@ -115,7 +115,8 @@ class FrequencySweepReader(unittest.TestCase):
                                          rel_tol=1e-5, abs_tol=1e-9), point)
             self.assertTrue(math.isclose(point["gain_last"], measured[-1], rel_tol=1e-5,
                                          abs_tol=1e-9), point)
-            self.assertEqual(run.config["frequency_hz"], point["frequency_hz"])
+            self.assertIn(f"{point['peak_velocity_deg_s']:g} deg/s at "
+                          f"{point['frequency_hz']:g} Hz", run.config["motion"])
             self.assertEqual(run.config["plasticity.pfpc"], False)
             self.assertEqual(run.config["loop.dark"], True)
 
@@ -143,7 +144,8 @@ class FrequencySweepReader(unittest.TestCase):
             self.assertEqual(caught.exception.line, line, name)
             self.assertIn(f"{file}:{line}: ", str(caught.exception), name)
             self.assertIn(message, str(caught.exception), name)
-            self.assertIn("Fix:", str(caught.exception), name)
+            self.assertIn("write it again with `vorbench sweep-frequency", str(caught.exception),
+                          name)
         missing = scratch("bode_missing")
         os.makedirs(missing)
         with self.assertRaises(vorbench.RunFileError) as caught:
