@@ -105,6 +105,7 @@ def main(argv):
             continue
         with os.fdopen(fd, "w") as f:
             f.write(package + "\n")
+        os.chmod(tmp, 0o644)  # mkstemp's 0600 would hide it from other users' interpreters
         os.replace(tmp, os.path.join(d, PTH))  # atomic: a half-written .pth is never read
         print(f"install.py: wrote {os.path.join(d, PTH)} -> {package} (for {sys.executable}, "
               f"Python {sys.version.split()[0]})")

@@ -1,6 +1,7 @@
 set(VORBENCH_EXPERIMENT_TESTS scenario_test.cpp motion_scenario_test.cpp compare_test.cpp
                               run_dir_test.cpp live_view_test.cpp state_run_test.cpp
-                              paradigm_test.cpp robot_profile_test.cpp stepped_run_test.cpp)
+                              paradigm_test.cpp robot_profile_test.cpp stepped_run_test.cpp
+                              bode_csv_test.cpp)
 if(TARGET vorbench_robot)
   list(APPEND VORBENCH_EXPERIMENT_TESTS import_test.cpp)  # the yarpdatadumper format is robot/'s
 endif()
