@@ -73,8 +73,8 @@ std::vector<BodePoint> parse_bode_lines(const std::string& path,
       if (v != std::floor(v) || v < min)
         throw RunFileError(path, line,
                            std::string("column '") + kBodeCsvColumns[c] + "' is '" +
-                               f[static_cast<std::size_t>(c)] + "', not a whole number >= " +
-                               num(min) + ". Fix: " + fix);
+                               f[static_cast<std::size_t>(c)] +
+                               "', not a whole number >= " + num(min) + ". Fix: " + fix);
       return static_cast<int>(v);
     };
     BodePoint b;

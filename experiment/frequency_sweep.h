@@ -52,10 +52,14 @@ double sweep_peak_velocity_deg_s(Plane plane, double frequency_hz, double reques
                                  bool* lowered);
 
 // bode.csv's columns, in order: bode_csv writes them, read_bode_csv checks them (one definition).
-inline constexpr const char* kBodeCsvColumns[] = {
-    "condition",    "state",           "frequency_hz", "peak_velocity_deg_s", "peak_lowered",
-    "head_amplitude_deg", "settle_trials", "measured_trials", "gain",          "gain_sd",
-    "phase_deg",    "eye_lead_deg",    "gain_last",    "phase_last_deg",      "run_dir"};
+inline constexpr const char* kBodeCsvColumns[] = {"condition",     "state",
+                                                  "frequency_hz",  "peak_velocity_deg_s",
+                                                  "peak_lowered",  "head_amplitude_deg",
+                                                  "settle_trials", "measured_trials",
+                                                  "gain",          "gain_sd",
+                                                  "phase_deg",     "eye_lead_deg",
+                                                  "gain_last",     "phase_last_deg",
+                                                  "run_dir"};
 inline constexpr int kBodeCsvColumnCount = 15;
 inline constexpr const char* kBodeCsv = "bode.csv";
 

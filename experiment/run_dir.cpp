@@ -44,7 +44,8 @@ constexpr int kTraceColumnCount = 9;
 // Traces written before eye position and quick phases were recorded have the first 7 columns.
 constexpr int kTraceColumnCountV1 = 7;
 
-std::string read_whole_file(const std::string& path, const std::string& fix = "rerun the scenario") {
+std::string read_whole_file(const std::string& path,
+                            const std::string& fix = "rerun the scenario") {
   if (!fs::is_regular_file(path))
     throw RunFileError(path, 0, "missing (the run did not write it; " + fix + ")");
   std::ifstream in(path, std::ios::binary);
@@ -741,9 +742,10 @@ std::vector<TrialRow> read_trials(const std::string& path, bool* has_slip_column
     }
     if (ratio) r.slip_ratio = parse_csv_number(f[ratio_at], path, line, kSlipRatioColumn, false);
     for (std::size_t c = 0; c < components; ++c)
-      r.components.emplace_back(
-          parse_csv_number(f[ratio_at + 1 + 2 * c], path, line, header[ratio_at + 1 + 2 * c], false),
-          parse_csv_number(f[ratio_at + 2 + 2 * c], path, line, header[ratio_at + 2 + 2 * c], false));
+      r.components.emplace_back(parse_csv_number(f[ratio_at + 1 + 2 * c], path, line,
+                                                 header[ratio_at + 1 + 2 * c], false),
+                                parse_csv_number(f[ratio_at + 2 + 2 * c], path, line,
+                                                 header[ratio_at + 2 + 2 * c], false));
     rows.push_back(r);
   }
   if (has_slip_column) *has_slip_column = slip;

@@ -57,7 +57,7 @@ class RunFileError : public std::runtime_error {
  public:
   RunFileError(const std::string& file, int line, const std::string& message);
   const std::string& file() const { return file_; }
-  int line() const { return line_; }  // 0: the whole file
+  int line() const { return line_; }                       // 0: the whole file
   const std::string& message() const { return message_; }  // without the file and line
 
  private:
