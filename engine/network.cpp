@@ -253,7 +253,8 @@ void Network::step() {
     static const std::vector<int> kNoPlasticSpikes;
     if (!gc_now_.empty())
       pfpc_.on_pf_spikes(t, gc_plastic_ ? gc_now_ : kNoPlasticSpikes, learn_pfpc);
-    if (learn_pfpc) pfpc_.on_cf_spikes(t, io_spikes_);
+    // The balanced LTP's CF rates count the CF spikes also while learning is held off.
+    if (params_.pfpc_plasticity) pfpc_.on_cf_spikes(t, io_spikes_, learn_pfpc);
     if (profile) times_.pfpc_ns += elapsed_ns(mark);
     const bool learn_mfvn = learn && params_.mfvn_plasticity;
     mfvn_.on_mf_spikes(mf_now_, learn_mfvn);

@@ -30,6 +30,11 @@ void PfPcRuleParams::register_params(ParamRegistry& r, const std::string& p) {
          "delay of the eq. (21) kernel's peak before the CF spike (paper: 100)"});
   r.add(p + "pfpc_w_min_nS", &w_min_nS, {0, 1000, "nS", "paper Table I", "PF-PC weight floor"});
   r.add(p + "pfpc_w_max_nS", &w_max_nS, {1e-3, 1e6, "nS", "paper Table I", "PF-PC weight ceiling"});
+  r.add(p + "pfpc_ltp_cf_window_s", &ltp_cf_window_s,
+        {0, 1e5, "s", "docs/results.md#long-runs; engine/stdp_pfpc.h",
+         "balanced LTP: per PF spike min(beta, |alpha| K r), r the PC's CF rate over this running "
+         "window, so that a PF uncorrelated with the CF does not drift; 0: eq. (20) as published; "
+         "off under loop.paper_inputs"});
 }
 
 double PfPcRuleParams::tau_ms() const { return kernel_peak_ms / std::atan(10.0); }
@@ -38,6 +43,17 @@ namespace {
 double kernel_unnormalised(double x) { return std::exp(-x) * std::pow(std::sin(x), 10); }
 double kernel_normalisation() { return 1.0 / kernel_unnormalised(std::atan(10.0)); }
 }  // namespace
+
+double PfPcRuleParams::kernel_integral_ms() const {
+  // Mode m of the kernel, F a_m / 1024 Re exp((-1 + 2mi) x), integrates to F a_m / 1024 / (1 + 4m^2).
+  double sum = 0.0;
+  for (int m = 0; m < 6; ++m) sum += kSin10Coefficients[m] / (1.0 + 4.0 * m * m);
+  return tau_ms() * kernel_normalisation() * sum / 1024.0;
+}
+
+double PfPcRuleParams::balance_rate_hz() const {
+  return 1e3 * beta_nS / (-alpha_nS * kernel_integral_ms());
+}
 
 double pfpc_kernel(const PfPcRuleParams& p, double delay_ms) {
   if (delay_ms < 0) return 0.0;
@@ -58,6 +74,25 @@ PfPcPlasticity::PfPcPlasticity(const PfPcRuleParams& params, int n_pf, int n_pc,
   trace_re_.assign(static_cast<size_t>(kModes) * n_pf, 0.0);
   trace_im_.assign(static_cast<size_t>(kModes) * n_pf, 0.0);
   scratch_.resize(n_pf);
+  if (balanced()) {
+    ltd_per_rate_ = -params_.alpha_nS * params_.kernel_integral_ms();
+    // Start at the balance rate: the LTP starts as eq. (20)'s beta (none without LTD).
+    const double start = ltd_per_rate_ > 0 ? params_.beta_nS / ltd_per_rate_ : 0.0;
+    cf_rate_per_ms_.assign(n_pc, start);
+  }
+  ltp_scratch_.assign(n_pc, params_.beta_nS);  // per PC; eq. (20): beta for all
+}
+
+void PfPcPlasticity::decay_cf_rates(double t_ms) {
+  if (t_ms <= cf_rate_t_ms_) return;
+  const double f = std::exp(-(t_ms - cf_rate_t_ms_) / (1e3 * params_.ltp_cf_window_s));
+  for (double& r : cf_rate_per_ms_) r *= f;
+  cf_rate_t_ms_ = t_ms;
+}
+
+double PfPcPlasticity::ltp_nS(int pc) const {
+  if (!balanced()) return params_.beta_nS;
+  return std::min(params_.beta_nS, ltd_per_rate_ * cf_rate_per_ms_[pc]);
 }
 
 void PfPcPlasticity::set_weight(int pf, int pc, double w) {
@@ -91,11 +126,15 @@ void PfPcPlasticity::on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool
     add_re[m] = g.real();
     add_im[m] = g.imag();
   }
+  if (learn && balanced()) {
+    decay_cf_rates(t_ms);
+    for (int i = 0; i < n_pc_; ++i) ltp_scratch_[i] = ltp_nS(i);
+  }
   for (int j : pfs) {
     if (learn) {
       for (int i = 0; i < n_pc_; ++i) {
         double& w = w_[static_cast<size_t>(i) * n_pf_ + j];
-        w = std::min(params_.w_max_nS, w + params_.beta_nS);
+        w = std::min(params_.w_max_nS, w + ltp_scratch_[i]);
       }
     }
     for (int m = 0; m < kModes; ++m) {
@@ -129,9 +168,15 @@ double PfPcPlasticity::trace(int pf, double t_ms) const {
   return sum;
 }
 
-void PfPcPlasticity::on_cf_spikes(double t_ms, const std::vector<int>& pcs) {
+void PfPcPlasticity::on_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn) {
   if (pcs.empty()) return;
   if (t_ms < trace_t_ms_) throw std::logic_error("CF spike before the last PF update");
+  if (balanced()) {
+    decay_cf_rates(t_ms);
+    const double add = 1.0 / (1e3 * params_.ltp_cf_window_s);
+    for (int i : pcs) cf_rate_per_ms_[i] += add;
+  }
+  if (!learn) return;
   trace_vector(t_ms, &scratch_);
   const double a = params_.alpha_nS, lo = params_.w_min_nS;
   const double* tr = scratch_.data();
@@ -151,6 +196,10 @@ void PfPcPlasticity::state_fields(StateFields* out) {
   out->fixed("trace_im", &trace_im_);
   out->value("frame_t_ms", &frame_t_ms_);
   out->value("trace_t_ms", &trace_t_ms_);
+  if (balanced()) {
+    out->fixed("cf_rate_per_ms", &cf_rate_per_ms_);
+    out->value("cf_rate_t_ms", &cf_rate_t_ms_);
+  }
 }
 
 }  // namespace vorbench

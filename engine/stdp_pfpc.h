@@ -17,6 +17,19 @@
 // modes (trace_m(t) = exp(r_m (t - t_frame)) u_m): a spike at t adds exp(-r_m (t - t_frame)) to
 // u_m, so that nothing decays between spikes; the frame moves forward (all u rescaled) only
 // every kFrameMs, before the growing increments could lose range.
+//
+// Balanced LTP (plasticity.pfpc_ltp_cf_window_s > 0; off under loop.paper_inputs): eq. (20)'s
+// LTP needs no CF, eq. (19)'s LTD does, so a PF whose spikes the CF does not follow gains
+// beta - |alpha| K r per spike (K: the kernel's integral, r: the PC's CF rate), > 0 below the
+// balance rate beta / (|alpha| K) = 4.8 Hz. A learned state whose olive fires 1-2 Hz is then not
+// a fixed point: every weight creeps up until the error, and with it the CF, returns (the
+// 600-trial runs, docs/results.md#long-runs). With the window, the LTP of PF j onto PC i is
+//   min(beta, |alpha| K r_i),   r_i: PC i's own CF rate, an exponential running mean over the window,
+// so that a PF uncorrelated with the CF gains nothing on average at any CF rate up to the balance
+// (the covariance form of the rule: a PF-PC weight moves only where the PF predicts more or fewer
+// CF spikes than the PC's mean, the decorrelation rule of the adaptive-filter cerebellum; Sejnowski
+// 1977, J Math Biol 4:303; Dean et al. 2010, Nat Rev Neurosci 11:30). r_i starts at the balance
+// rate (the rule starts as eq. 20) and counts the CF spikes whether or not learning is on.
 #pragma once
 
 #include <complex>
@@ -35,11 +48,17 @@ struct PfPcRuleParams {
   double kernel_peak_ms = 125.0;  // kernel peak (calibrated; paper 100 ms), engine/calibration.h
   double w_min_nS = 0.0;
   double w_max_nS = 10.0;
+  // Window of the PC's running CF rate that scales the LTP (above); 0: eq. (20) as published.
+  double ltp_cf_window_s = 30.0;
 
   // Throws std::invalid_argument naming the parameter by its key under `prefix`.
   void validate(const std::string& prefix = "plasticity.") const;
   void register_params(ParamRegistry& registry, const std::string& prefix);
   double tau_ms() const;
+  // The kernel's integral over the delay, ms (tau F 10! / prod_{k=1..5} (1 + 4 k^2)).
+  double kernel_integral_ms() const;
+  // The CF rate at which LTD balances eq. (20)'s LTP for a PF uncorrelated with the CF, Hz.
+  double balance_rate_hz() const;
 };
 
 // The kernel k(x) of eq. (21) at a delay (t_CF - t_PF) in ms, with the peak normalised to 1.
@@ -57,8 +76,13 @@ class PfPcPlasticity {
   // PF spikes at t_ms (non-decreasing over calls): applies LTP to every PC when `learn`, then
   // adds the spikes to the traces.
   void on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool learn);
-  // CF spikes at t_ms on the listed PCs: LTD alpha * trace_j(t_ms) on each of their PF weights.
-  void on_cf_spikes(double t_ms, const std::vector<int>& pcs);
+  // CF spikes at t_ms on the listed PCs: LTD alpha * trace_j(t_ms) on each of their PF weights
+  // when `learn`; the running CF rates of the balanced LTP count them either way.
+  void on_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn = true);
+
+  // PC i's running CF rate (Hz) at the last update, and the LTP per PF spike it gives (nS).
+  double cf_rate_hz(int pc) const { return 1e3 * cf_rate_per_ms_[pc]; }
+  double ltp_nS(int pc) const;
 
   // The kernel-weighted trace of PF j at t_ms >= the time of the last PF spike.
   double trace(int pf, double t_ms) const;
@@ -79,6 +103,8 @@ class PfPcPlasticity {
   static constexpr double kFrameMs = 500.0;
   void move_frame(double t_ms);
   void trace_vector(double t_ms, std::vector<double>* out) const;
+  void decay_cf_rates(double t_ms);
+  bool balanced() const { return params_.ltp_cf_window_s > 0; }
 
   PfPcRuleParams params_;
   int n_pf_, n_pc_;
@@ -91,6 +117,11 @@ class PfPcPlasticity {
   double frame_t_ms_ = 0.0;
   double trace_t_ms_ = 0.0;  // time of the last PF update (calls must not go back)
   std::vector<double> scratch_;
+  // Balanced LTP: each PC's running CF rate (1/ms) at cf_rate_t_ms_, and |alpha| K (nS ms).
+  std::vector<double> cf_rate_per_ms_;
+  double cf_rate_t_ms_ = 0.0;
+  double ltd_per_rate_ = 0.0;
+  std::vector<double> ltp_scratch_;
 };
 
 }  // namespace vorbench

@@ -70,6 +70,13 @@ void ExperimentConfig::validate() const {
                     .c_str());
 }
 
+NetworkParams ExperimentConfig::effective_network() const {
+  NetworkParams n = network;
+  // The paper's variant keeps the paper's rule: eq. (20)'s LTP, not the balanced one.
+  if (loop.paper_inputs) n.pfpc.ltp_cf_window_s = 0.0;
+  return n;
+}
+
 void ExperimentConfig::register_params(ParamRegistry& r) {
   network.register_params(r);
   loop.register_params(r);
@@ -87,7 +94,7 @@ VorLoop::VorLoop(const ExperimentConfig& config, const HeadMotion& motion, HeadB
     : config_((config.validate(), config)),
       motion_(motion),
       backend_(backend),
-      network_(config.network, seed),
+      network_(config_.effective_network(), seed),
       plant_(config.loop.plant, config.loop.step_ms * 1e-3),
       realtime_(realtime),
       step_s_(config.loop.step_ms * 1e-3),

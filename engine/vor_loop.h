@@ -75,6 +75,8 @@ struct ExperimentConfig {
 
   void validate() const;
   void register_params(ParamRegistry& registry);
+  // The network as run: under loop.paper_inputs the PF-PC rule is the paper's (no balanced LTP).
+  NetworkParams effective_network() const;
 };
 
 struct TrialSummary {

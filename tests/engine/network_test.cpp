@@ -225,7 +225,8 @@ TEST(Network, PurkinjeModelsAreMadeByName) {
 TEST(Network, ANonPlasticGranularStateDrivesButDoesNotTeach) {
   auto ltp_after = [](bool plastic_repeats) {
     NetworkParams p;
-    p.pfpc.alpha_nS = 0.0;  // LTP only: nothing else moves the weights
+    p.pfpc.alpha_nS = 0.0;         // LTP only: nothing else moves the weights
+    p.pfpc.ltp_cf_window_s = 0.0;  // eq. (20)'s (the balanced LTP is nothing without LTD)
     Network n(p, 1);
     const double w0 = n.pfpc().weight(20, 0);
     for (int k = 0; k < 4; ++k) {

@@ -1,6 +1,7 @@
 // The incremental PF-PC and MF-VN rules against a brute-force sum over stored spike times.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -37,6 +38,7 @@ TEST(PfPcKernel, PeaksOneHundredMillisecondsBeforeTheClimbingFibreSpike) {
 TEST(PfPcPlasticity, IncrementalUpdatesEqualBruteForceOverSpikeHistories) {
   const int n_pf = 40, n_pc = 6;
   PfPcRuleParams p;
+  p.ltp_cf_window_s = 0.0;  // eq. (20) as published (the balanced LTP: below)
   Rng rng(7);
   // PF spikes on the 2 ms state grid, CF spikes on a 0.25 ms grid, over 3 s.
   std::vector<std::vector<double>> pf_times(n_pf), cf_times(n_pc);
@@ -172,7 +174,8 @@ TEST_P(PfPcBalance, WeightsStandStillAtTheAnalyticClimbingFibreRate) {
     p.beta_nS = 0.0184;
     p.kernel_peak_ms = 100.0;
   }
-  p.w_max_nS = 1e6;  // no clipping: the drift is measured, not bounded
+  p.w_max_nS = 1e6;         // no clipping: the drift is measured, not bounded
+  p.ltp_cf_window_s = 0.0;  // eq. (20) as published (the balanced LTP: below)
   const double k_s = kernel_integral_s(p), r_hz = balance_hz(p);
 
   for (const double cf_hz : {0.5 * r_hz, r_hz, 2.0 * r_hz}) {
@@ -204,6 +207,79 @@ INSTANTIATE_TEST_SUITE_P(PaperAndDefaults, PfPcBalance, ::testing::Values(true, 
                          [](const ::testing::TestParamInfo<bool>& info) {
                            return info.param ? "Paper" : "CalibratedDefaults";
                          });
+
+// The rule's own kernel integral (the sum of its six modes) against the Laplace transform.
+TEST(PfPcPlasticity, KernelIntegralAndBalanceRateOfTheRule) {
+  for (const double peak_ms : {100.0, 125.0}) {
+    PfPcRuleParams p;
+    p.kernel_peak_ms = peak_ms;
+    EXPECT_NEAR(p.kernel_integral_ms(), 1e3 * kernel_integral_s(p), 1e-9) << peak_ms;
+    EXPECT_NEAR(p.balance_rate_hz(), balance_hz(p), 1e-9) << peak_ms;
+  }
+}
+
+// Balanced LTP (plasticity.pfpc_ltp_cf_window_s): PFs and a CF firing as independent Poisson
+// trains. Eq. (20)'s LTP drifts a weight by beta - |alpha| K r per PF spike (the analytic
+// expectation above); with the window the LTP is min(beta, |alpha| K r_hat), r_hat the PC's
+// running CF rate, so below the balance rate an uncorrelated PF does not drift at all and above
+// it the rule is eq. (20)'s. The running rate converges to the CF's rate.
+TEST(PfPcPlasticity, BalancedLtpCancelsTheDriftOfPoissonTrainsUncorrelatedWithTheClimbingFibre) {
+  PfPcRuleParams eq20;
+  eq20.ltp_cf_window_s = 0.0;
+  eq20.w_max_nS = 1e6;  // no clipping
+  PfPcRuleParams balanced = eq20;
+  balanced.ltp_cf_window_s = 20.0;
+  const double k_s = kernel_integral_s(eq20), r_balance = balance_hz(eq20);
+  const int n_pf = 200;
+  const double pf_hz = 1.0, burn_in_s = 200.0, measure_s = 3000.0, w0 = 500.0;
+  for (const double cf_hz : {0.25 * r_balance, 0.6 * r_balance, 1.5 * r_balance}) {
+    for (const bool use_balance : {false, true}) {
+      PfPcPlasticity rule(use_balance ? balanced : eq20, n_pf, 1, w0);
+      Rng rng(static_cast<std::uint64_t>(1000 * cf_hz) + use_balance);
+      auto next = [&rng](double t_ms, double hz) {
+        return t_ms - 1e3 * std::log(1.0 - rng.uniform()) / hz;
+      };
+      // The merged trains: the next PF spike of each fibre and the next CF spike.
+      std::vector<double> next_pf(n_pf);
+      for (double& t : next_pf) t = next(0.0, pf_hz);
+      double next_cf = next(0.0, cf_hz);
+      std::vector<double> w_start(n_pf, w0);
+      long long pf_spikes = 0;
+      const double end_ms = 1e3 * (burn_in_s + measure_s);
+      bool measuring = false;
+      for (;;) {
+        const auto first = std::min_element(next_pf.begin(), next_pf.end());
+        const double t = std::min(*first, next_cf);
+        if (t >= end_ms) break;
+        if (!measuring && t >= 1e3 * burn_in_s) {
+          measuring = true;
+          for (int j = 0; j < n_pf; ++j) w_start[j] = rule.weight(j, 0);
+        }
+        if (next_cf <= *first) {
+          rule.on_cf_spikes(t, {0});
+          next_cf = next(t, cf_hz);
+        } else {
+          const int j = static_cast<int>(first - next_pf.begin());
+          rule.on_pf_spikes(t, {j}, true);
+          if (measuring) ++pf_spikes;
+          *first = next(t, pf_hz);
+        }
+      }
+      double drift = 0;
+      for (int j = 0; j < n_pf; ++j) drift += rule.weight(j, 0) - w_start[j];
+      // PF spikes shortly before the end of the measurement have not met all their CF spikes:
+      // a bias of under 0.2 % at these durations.
+      const double per_spike = drift / static_cast<double>(pf_spikes);
+      const double eq20_drift = eq20.beta_nS + eq20.alpha_nS * k_s * cf_hz;
+      const double expected = use_balance && cf_hz < r_balance ? 0.0 : eq20_drift;
+      EXPECT_NEAR(per_spike, expected, 0.03 * eq20.beta_nS)
+          << "CF " << cf_hz << " Hz, balanced " << use_balance;
+      if (use_balance) {
+        EXPECT_NEAR(rule.cf_rate_hz(0), cf_hz, 4.0 * std::sqrt(cf_hz / 40.0));
+      }
+    }
+  }
+}
 
 }  // namespace
 }  // namespace vorbench

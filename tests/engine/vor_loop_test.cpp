@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <vector>
 
 #include "engine/kinematic_backend.h"
 
@@ -191,6 +192,29 @@ std::vector<TrialTrace> surround_traces(double visual_gain, bool dark, int trial
   std::vector<TrialTrace> out(trials);
   for (auto& t : out) loop.run_trial(&t);
   return out;
+}
+
+// The paper's variant keeps the paper's PF-PC rule: under loop.paper_inputs the balanced LTP's
+// window is ignored (the weights after a few trials are those of eq. 20 bit for bit), and with
+// the sensed inputs it changes them.
+std::vector<double> pfpc_after_trials(bool paper_inputs, double window_s) {
+  ExperimentConfig config;
+  config.loop.paper_inputs = paper_inputs;
+  config.network.pfpc.ltp_cf_window_s = window_s;
+  KinematicBackend head;
+  VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 90.0, 1.0), head, 3, false, 4);
+  for (int n = 0; n < 4; ++n) loop.run_trial(nullptr);
+  return loop.network().pfpc().weights();
+}
+
+TEST(VorLoop, PaperInputsKeepThePapersPfPcRule) {
+  ExperimentConfig config;
+  config.loop.paper_inputs = true;
+  EXPECT_EQ(config.effective_network().pfpc.ltp_cf_window_s, 0.0);
+  config.loop.paper_inputs = false;
+  EXPECT_EQ(config.effective_network().pfpc.ltp_cf_window_s, config.network.pfpc.ltp_cf_window_s);
+  EXPECT_EQ(pfpc_after_trials(true, 5.0), pfpc_after_trials(true, 0.0));
+  EXPECT_NE(pfpc_after_trials(false, 5.0), pfpc_after_trials(false, 0.0));
 }
 
 TEST(VisualSurround, AStationaryWorldIsTheDefaultBitForBit) {
