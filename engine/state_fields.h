@@ -22,6 +22,9 @@ struct StateField {
   std::function<std::string()> save;
   // Throws std::runtime_error (the length found and expected) when the bytes do not fit.
   std::function<void(std::string_view bytes)> load;
+  // A field newer than some saved states (a rule's state added later): a file without it loads,
+  // the owner keeping the value it starts a fresh run with.
+  bool optional = false;
 };
 
 class StateFields {
@@ -71,6 +74,11 @@ class StateFields {
   void add(std::string name, std::function<std::string()> save,
            std::function<void(std::string_view)> load) {
     fields_.push_back({std::move(name), std::move(save), std::move(load)});
+  }
+
+  // Marks the field added last as optional (StateField::optional).
+  void optional_last() {
+    if (!fields_.empty()) fields_.back().optional = true;
   }
 
   const std::vector<StateField>& fields() const { return fields_; }

@@ -257,6 +257,7 @@ void restore_sections(const std::string& path, const StateFile& file,
       throw StateFileError(path, "has no section '" + s.name + "'. " + kFix);
     for (const StateField& f : s.fields.fields()) {
       const auto bytes = found->second.find(f.name);
+      if (bytes == found->second.end() && f.optional) continue;  // the fresh run's value stays
       if (bytes == found->second.end())
         throw StateFileError(path, "has no field '" + s.name + "." + f.name + "'. " + kFix);
       try {

@@ -195,10 +195,15 @@ void PfPcPlasticity::state_fields(StateFields* out) {
   out->fixed("trace_re", &trace_re_);
   out->fixed("trace_im", &trace_im_);
   out->value("frame_t_ms", &frame_t_ms_);
-  out->value("trace_t_ms", &trace_t_ms_);
+  // A state without the balanced rule's fields (below) starts its CF rates' clock here.
+  out->value("trace_t_ms", &trace_t_ms_, [this] { cf_rate_t_ms_ = trace_t_ms_; });
   if (balanced()) {
+    // Optional: a state saved by the published rule (or before this rule existed) starts the
+    // running rates at the balance rate, as a fresh run does.
     out->fixed("cf_rate_per_ms", &cf_rate_per_ms_);
+    out->optional_last();
     out->value("cf_rate_t_ms", &cf_rate_t_ms_);
+    out->optional_last();
   }
 }
 

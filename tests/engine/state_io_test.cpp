@@ -160,6 +160,32 @@ TEST_F(StateIo, AStateWithoutTheScaleIsOfScaleOne) {
   EXPECT_THROW(check_structure("m.bin", missing, current), StateFileError);
 }
 
+// A state saved by the published PF-PC rule (plasticity.pfpc_ltp_cf_window_s = 0, as every state
+// saved before the balanced LTP) has no running CF rates: it loads into a run with the balanced
+// rule, which starts its rates at the balance rate as a fresh run does, their clock at the state's
+// time (not at 0, which would decay them to nothing on the first spike).
+TEST_F(StateIo, AStateOfThePublishedRuleLoadsIntoTheBalancedOne) {
+  ExperimentConfig published;
+  published.network.pfpc.ltp_cf_window_s = 0.0;
+  const std::string state = dir("published.bin");
+  {
+    KinematicBackend head;
+    VorLoop first(published, kH90, head, kSeed, false, 3);
+    for (int n = 0; n < 3; ++n) first.run_trial(nullptr);
+    first.save_state(state);
+  }
+  ExperimentConfig balanced;
+  ASSERT_GT(balanced.network.pfpc.ltp_cf_window_s, 0.0);
+  KinematicBackend head;
+  VorLoop second(balanced, kH90, head, kSeed, false, 6);
+  ASSERT_NO_THROW(second.load_state(state));
+  const double balance = balanced.network.pfpc.balance_rate_hz();
+  EXPECT_NEAR(second.network().pfpc().cf_rate_hz(0), balance, 1e-9);
+  second.run_trial(nullptr);
+  // One trial (1 s) of a 30 s window moves the rate by a few percent, not to zero.
+  EXPECT_GT(second.network().pfpc().cf_rate_hz(0), 0.5 * balance);
+}
+
 TEST_F(StateIo, BadFilesAreRefused) {
   ExperimentConfig config;
   KinematicBackend head_a;
