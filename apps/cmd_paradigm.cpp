@@ -1,8 +1,11 @@
 // `vorbench paradigm FILE` (VOR adaptation paradigms, experiment/paradigm.h) and
 // `vorbench sweep-frequency` (the reflex's frequency response, experiment/frequency_sweep.h).
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <memory>
+#include <optional>
 
 #include "apps/command.h"
 #include "experiment/frequency_sweep.h"
@@ -37,6 +40,7 @@ class EtaLine {
 
 struct CliParadigm {
   std::string file, out, backend, load_state;
+  std::optional<std::uint64_t> seed;
   std::vector<std::string> sets;
   bool no_plots = false, force = false;
 };
@@ -64,10 +68,16 @@ const CommandRegistration kParadigm{
       cmd->add_option("--set", o->sets, "override a key in every block: KEY=VALUE (repeatable)");
       cmd->add_option("--load-state", o->load_state,
                       "the first block continues this state (overrides the file's state:)");
+      cmd->add_option("--seed", o->seed,
+                      "every block's seed (the first block's fresh network; the later blocks "
+                      "continue its random streams)")
+          ->check(whole_number("an unsigned 64-bit seed in [0, 18446744073709551615]", 0,
+                               std::numeric_limits<std::uint64_t>::max()));
       cmd->add_flag("--no-plots", o->no_plots, "skip the figures");
       cmd->add_flag("--force", o->force, "replace the results already in the output folder");
       cmd->callback([o] {
         ParadigmOptions p;
+        p.seed = o->seed;
         p.file = o->file;
         p.out_dir = o->out;
         p.scenarios_dir = (fs::path(VORBENCH_SOURCE_DIR) / "scenarios").string();

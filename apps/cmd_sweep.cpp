@@ -284,7 +284,7 @@ const CommandRegistration kSweep{
         const SweepManifest m = read_manifest(o->dir);
         std::map<SweepRunState, std::vector<std::string>> by_state;
         for (const auto& run : m.runs)
-          by_state[sweep_run_state(sweep_run_dir(o->dir, run))].push_back(run.dir);
+          by_state[sweep_run_state(o->dir, run)].push_back(run.dir);
         std::printf("sweep %s: %zu runs:", o->dir.c_str(), m.runs.size());
         for (auto s : {SweepRunState::kDone, SweepRunState::kRunning, SweepRunState::kFailed,
                        SweepRunState::kPending})
@@ -342,7 +342,7 @@ const CommandRegistration kSweep{
         const SweepManifest m = prepare_sweep(spec, scenarios_dir(), dir);
         std::vector<int> todo;
         for (const auto& run : m.runs) {
-          const SweepRunState s = sweep_run_state(sweep_run_dir(dir, run));
+          const SweepRunState s = sweep_run_state(dir, run);
           if (s == SweepRunState::kRunning)
             throw std::runtime_error("sweep: run " + run.dir +
                                      " is being written by another process. Fix: wait for it "

@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <numbers>
 #include <set>
@@ -17,6 +19,8 @@
 #include "common/closest_word.h"
 #include "common/markdown.h"
 #include "common/number_format.h"
+#include "engine/state_io.h"
+#include "experiment/dir_lock.h"
 #include "experiment/yaml_reader.h"
 
 namespace vorbench::experiment {
@@ -297,6 +301,103 @@ std::string paradigm_markdown(const Paradigm& p, const std::vector<std::string>&
   return os.str();
 }
 
+std::vector<RunOptions> paradigm_block_runs(const Paradigm& p, const ParadigmOptions& o,
+                                            const Scenario& base) {
+  std::vector<RunOptions> runs;
+  std::string previous_dir = p.state;
+  for (std::size_t i = 0; i < p.blocks.size(); ++i) {
+    const ParadigmBlock& b = p.blocks[i];
+    const std::string number = std::to_string(i + 1);
+    RunOptions r;
+    r.scenario = p.scenario;
+    r.scenarios_dir = o.scenarios_dir;
+    r.source_dir = o.source_dir;
+    r.backend = o.backend;
+    r.trials = b.trials;
+    r.seed = o.seed;
+    r.sets = o.sets;
+    for (const auto& s : block_sets(b, base)) r.sets.push_back(s);
+    r.out_dir = (fs::path(o.out_dir) /
+                 (std::string(number.size() < 2 ? "0" : "") + number + "_" + b.name))
+                    .string();
+    r.plots = o.plots;
+    r.force = o.force;
+    r.save_state = true;
+    r.load_state = previous_dir;
+    previous_dir = r.out_dir;
+    runs.push_back(std::move(r));
+  }
+  return runs;
+}
+
+std::string paradigm_config_text(const ParadigmOptions& o) {
+  ExperimentConfig config;
+  ParamRegistry registry = make_registry(&config);
+  Paradigm p = load_paradigm(o.file, o.scenarios_dir, registry);
+  if (!o.load_state.empty()) p.state = o.load_state;
+  Scenario base = load_scenario(p.scenario, o.scenarios_dir, registry);
+  for (const auto& s : o.sets) apply_set(base, s, registry);
+  std::ostringstream os;
+  os << "paradigm: " << p.name << "\ncriterion: " << exact(p.criterion)
+     << "\ncriterion_trials: " << p.criterion_trials << "\n";
+  std::vector<RunOptions> runs = paradigm_block_runs(p, o, base);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    RunOptions r = runs[i];
+    if (i > 0) r.load_state.clear();  // the previous block's: it lies in this paradigm's folder
+    ExperimentConfig block_config;
+    ParamRegistry block_registry = make_registry(&block_config);
+    const Scenario sc = resolve_scenario(r, &block_config, block_registry);
+    os << "block: " << fs::path(r.out_dir).filename().string() << "\n"
+       << scenario_config_yaml(sc, block_registry);
+  }
+  if (!p.state.empty()) {
+    fs::path state = fs::absolute(p.state);
+    if (fs::is_directory(state)) state /= run_file::kStateEnd;
+    std::ifstream in(state, std::ios::binary);
+    if (!in)
+      throw std::invalid_argument(p.file + ": state: '" + state.string() +
+                                  "' does not exist, so the paradigm cannot start from it. Fix: "
+                                  "save it first (vorbench run SCENARIO --save-state --out DIR) "
+                                  "or give another state");
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx",
+                  static_cast<unsigned long long>(vorbench::fnv1a(bytes.data(), bytes.size())));
+    os << "state_fnv1a: " << hex << "\n";
+  }
+  return os.str();
+}
+
+ParadigmRecord read_paradigm_record(const std::string& dir) {
+  const std::string path = (fs::path(dir) / kParadigmJson).string();
+  const std::string fix = ". Fix: run the paradigm again (a sweep does so when it is resumed)";
+  ParadigmRecord r;
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw RunFileError(path, 0, "not found: the paradigm did not end" + fix);
+  } catch (const YAML::Exception& e) {
+    throw RunFileError(path, e.mark.line + 1, "is not JSON: " + e.msg + fix);
+  }
+  try {
+    r.name = root["paradigm"].as<std::string>();
+    r.status = root["status"].as<std::string>();
+    r.blocks = root["blocks"].as<int>();
+    for (const auto& d : root["block_dirs"]) r.block_dirs.push_back(d.as<std::string>());
+    r.error = root["error"].as<std::string>();
+  } catch (const YAML::Exception&) {
+    throw RunFileError(path, 0,
+                       "lacks paradigm, status, blocks, block_dirs or error, or one is of "
+                       "another type" +
+                           fix);
+  }
+  for (const auto& d : r.block_dirs)
+    if (d.empty() || d.find('/') != std::string::npos || d == "..")
+      throw RunFileError(path, 0, "block_dirs: '" + d + "' is not a folder's name" + fix);
+  return r;
+}
+
 ParadigmResult run_paradigm(const ParadigmOptions& o, const ParadigmProgress& progress) {
   if (o.out_dir.empty())
     throw std::invalid_argument("--out: a paradigm needs an output folder. Fix: give --out DIR");
@@ -320,6 +421,10 @@ ParadigmResult run_paradigm(const ParadigmOptions& o, const ParadigmProgress& pr
                                 " holds a paradigm's results already (paradigm.csv). "
                                 "Fix: give another --out, or --force to replace it");
   fs::create_directories(out);
+  // One writer at a time; paradigm.json goes first, so that a folder being written again never
+  // claims the earlier paradigm's end.
+  const DirLock lock(o.out_dir);
+  fs::remove(out / kParadigmJson);
 
   int total = 0;
   for (const auto& b : p.blocks) total += b.trials;
@@ -327,24 +432,11 @@ ParadigmResult run_paradigm(const ParadigmOptions& o, const ParadigmProgress& pr
   std::vector<std::string> dirs;
   int done_before = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  std::string previous_dir = p.state;
+  std::vector<RunOptions> block_runs = paradigm_block_runs(p, o, base);
   for (std::size_t i = 0; i < p.blocks.size(); ++i) {
     const ParadigmBlock& b = p.blocks[i];
-    const std::string number = std::to_string(i + 1);
-    dirs.push_back(std::string(number.size() < 2 ? "0" : "") + number + "_" + b.name);
-    RunOptions r;
-    r.scenario = p.scenario;
-    r.scenarios_dir = o.scenarios_dir;
-    r.source_dir = o.source_dir;
-    r.backend = o.backend;
-    r.trials = b.trials;
-    r.sets = o.sets;
-    for (const auto& s : block_sets(b, base)) r.sets.push_back(s);
-    r.out_dir = (out / dirs.back()).string();
-    r.plots = o.plots;
-    r.force = o.force;
-    r.save_state = true;
-    r.load_state = previous_dir;
+    dirs.push_back(fs::path(block_runs[i].out_dir).filename().string());
+    RunOptions& r = block_runs[i];
     rows.emplace_back();
     auto& block_rows = rows.back();
     r.on_trial = [&, i](const TrialEvent& e) {
@@ -366,7 +458,6 @@ ParadigmResult run_paradigm(const ParadigmOptions& o, const ParadigmProgress& pr
         break;
       }
     }
-    previous_dir = r.out_dir;
   }
   result.measures = measure_blocks(p, rows);
   result.csv_path = (out / "paradigm.csv").string();
@@ -380,6 +471,16 @@ ParadigmResult run_paradigm(const ParadigmOptions& o, const ParadigmProgress& pr
     else
       result.error += (result.error.empty() ? "" : "; ") + ("paradigm figure failed: " + message);
   }
+  std::ostringstream json;
+  json << "{\n  \"schema_version\": 1,\n  \"paradigm\": " << json_string(p.name)
+       << ",\n  \"file\": " << json_string(p.file) << ",\n  \"status\": "
+       << json_string(result.ok()              ? "complete"
+                      : result.interrupted_by ? "interrupted"
+                                              : "failed")
+       << ",\n  \"blocks\": " << p.blocks.size() << ",\n  \"block_dirs\": [";
+  for (std::size_t i = 0; i < dirs.size(); ++i) json << (i ? ", " : "") << json_string(dirs[i]);
+  json << "],\n  \"error\": " << json_string(result.error) << "\n}\n";
+  write_file_atomically((out / kParadigmJson).string(), json.str());
   return result;
 }
 

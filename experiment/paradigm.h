@@ -19,10 +19,17 @@
 //       frequency_hz: 1    #   optional: the block's head motion (the neck range applies)
 //       peak_velocity_deg_s: 90
 //
+// The folder also gets paradigm.json, written last: the paradigm's name, its status (complete,
+// failed, interrupted), its number of blocks and the block folders run; while the paradigm runs
+// its process holds the folder's lock (DirLock, experiment/run_dir.h). A sweep line of a
+// paradigm (experiment/sweep.h) is complete when paradigm.json says so and every block folder it
+// lists is a complete run directory.
+//
 // Every error names the file, the line, the key and the fix (ScenarioError of
 // experiment/scenario.h).
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -100,6 +107,11 @@ struct ParadigmOptions {
   std::string backend;            // overrides the scenario's
   std::vector<std::string> sets;  // KEY=VALUE for every block (before the block's own)
   std::string load_state;         // overrides the file's state:
+  // Every block's seed (--seed): it seeds the first block's fresh network; the later blocks
+  // continue the previous block's state and random streams (as does a first block continuing
+  // `state:`), so it is recorded in their config.yaml but draws nothing there. Unset: the base
+  // scenario's seed.
+  std::optional<std::uint64_t> seed;
   bool plots = true;              // the blocks' figures and paradigm.png
   bool force = false;             // replace an earlier paradigm in out_dir
 };
@@ -117,6 +129,33 @@ struct ParadigmResult {
   int interrupted_by = 0;
   bool ok() const { return error.empty(); }
 };
+
+// The options of every block's run, in order (no on_trial): the base scenario with `options`'
+// sets, then the block's own (block_sets), its trials, the seed, the out_dir DIR/NN_NAME; the
+// first block continues the paradigm's state (if any), every later one the previous block's
+// directory. `base` is the base scenario with `options`' sets applied.
+std::vector<RunOptions> paradigm_block_runs(const Paradigm& paradigm, const ParadigmOptions& options,
+                                            const Scenario& base);
+
+// The text a sweep hashes for a paradigm run of `options` (out_dir unused): the paradigm's name,
+// criterion and criterion_trials, then each block's folder name and resolved config.yaml (as
+// its run writes it, but without the load_state line of the blocks that continue the previous
+// block: where the sweep folder lies changes nothing), then the FNV-1a 64 of the state file the
+// first block continues, if any. Throws (ScenarioError, StateFileError, std::invalid_argument)
+// as run_paradigm does before anything is written, and for a state file that does not exist.
+std::string paradigm_config_text(const ParadigmOptions& options);
+
+// DIR/paradigm.json as run_paradigm writes it.
+struct ParadigmRecord {
+  std::string name;
+  std::string status;  // complete, failed, interrupted
+  int blocks = 0;      // the paradigm's blocks
+  std::vector<std::string> block_dirs;  // the block folders run (relative to DIR)
+  std::string error;
+};
+inline constexpr const char* kParadigmJson = "paradigm.json";
+// Reads DIR/paradigm.json; throws RunFileError naming the file (missing, not this format).
+ParadigmRecord read_paradigm_record(const std::string& dir);
 
 // Runs the paradigm. Throws ScenarioError / std::invalid_argument for a bad file or options
 // (before anything is written); a failing block ends the paradigm, reported in `error`, with the

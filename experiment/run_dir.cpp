@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "common/atomic_file.h"
+#include "experiment/dir_lock.h"
 
 namespace vorbench::experiment {
 
@@ -983,6 +984,49 @@ std::string describe_run(const std::string& dir) {
 
 }  // namespace
 
+int claim_dir_lock(const std::string& dir) {
+  const std::string lock = (fs::path(dir) / kRunLockFile).string();
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0)
+    throw RunFileError(lock, 0,
+                       std::string("cannot be created (") + std::strerror(errno) +
+                           "). Fix: check that the folder is writable, or give another --out");
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int error = errno;
+    // The holder writes its pid right after it takes the lock: wait a little for it.
+    std::string pid;
+    for (int attempt = 0; attempt < 50 && pid.empty(); ++attempt) {
+      char buf[32] = {};
+      const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+      if (n > 0) pid.assign(buf, static_cast<std::size_t>(n));
+      while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+      if (pid.empty()) ::usleep(20 * 1000);
+    }
+    ::close(fd);
+    if (error != EWOULDBLOCK)
+      throw RunFileError(lock, 0, std::string("cannot be locked (") + std::strerror(error) + ")");
+    throw RunFileError(dir, 0,
+                       "is being written by another vorbench (pid " +
+                           (pid.empty() ? std::string("unknown") : pid) +
+                           "). Fix: wait for it or give another --out");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd, 0) != 0 ||
+      ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    // The pid is only for the other writer's message; the lock holds without it.
+  }
+  return fd;
+}
+
+DirLock::DirLock(const std::string& dir) {
+  fs::create_directories(dir);
+  fd_ = claim_dir_lock(dir);
+}
+
+DirLock::~DirLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
 RunDirWriter::RunDirWriter(std::string dir, const RunSummary& start, bool force)
     : dir_(std::move(dir)) {
   std::error_code ec;
@@ -1005,37 +1049,7 @@ RunDirWriter::RunDirWriter(std::string dir, const RunSummary& start, bool force)
   };
   refuse_foreign();
   // The lock first: nothing is cleared while another writer may be at work.
-  const std::string lock = path(kRunLockFile);
-  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0)
-    throw RunFileError(lock, 0,
-                       std::string("cannot be created (") + std::strerror(errno) +
-                           "). Fix: check that the folder is writable, or give another --out");
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    const int error = errno;
-    // The holder writes its pid right after it takes the lock: wait a little for it.
-    std::string pid;
-    for (int attempt = 0; attempt < 50 && pid.empty(); ++attempt) {
-      char buf[32] = {};
-      const ssize_t n = ::pread(lock_fd_, buf, sizeof buf - 1, 0);
-      if (n > 0) pid.assign(buf, static_cast<std::size_t>(n));
-      while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
-      if (pid.empty()) ::usleep(20 * 1000);
-    }
-    ::close(lock_fd_);
-    lock_fd_ = -1;
-    if (error != EWOULDBLOCK)
-      throw RunFileError(lock, 0, std::string("cannot be locked (") + std::strerror(error) + ")");
-    throw RunFileError(dir_, 0,
-                       "is being written by another vorbench (pid " +
-                           (pid.empty() ? std::string("unknown") : pid) +
-                           "). Fix: wait for it or give another --out");
-  }
-  const std::string pid = std::to_string(::getpid()) + "\n";
-  if (::ftruncate(lock_fd_, 0) != 0 ||
-      ::pwrite(lock_fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
-    // The pid is only for the other writer's message; the lock holds without it.
-  }
+  lock_fd_ = claim_dir_lock(dir_);
   try {
     refuse_foreign();
     std::vector<fs::path> previous, temporaries;

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -14,6 +15,7 @@
 #include "common/atomic_file.h"
 #include "common/number_format.h"
 #include "engine/state_io.h"
+#include "experiment/paradigm.h"
 #include "experiment/yaml_reader.h"
 
 namespace vorbench::experiment {
@@ -22,8 +24,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kTopKeys[] = {"name", "scenarios", "trials", "backend", "seeds",
-                                    "set",  "grid",      "zip",    "slurm"};
+constexpr const char* kTopKeys[] = {"name", "scenarios", "paradigms", "trials", "backend",
+                                    "seeds", "set",      "grid",      "zip",    "slurm"};
 constexpr const char* kSlurmKeys[] = {"partition",    "time",          "mem",  "account",
                                       "max_parallel", "cpus_per_task", "extra"};
 constexpr const char* kManifest = "manifest.tsv";
@@ -32,6 +34,7 @@ constexpr const char* kRunsDir = "runs";
 constexpr const char* kLogsDir = "logs";
 constexpr const char* kSlurmDir = "slurm";
 constexpr const char* kCsv = "sweep.csv";
+constexpr const char* kParadigmsCsv = "sweep_paradigms.csv";
 
 // What a value written into the manifest (tab-separated, sets joined by ';') may not contain.
 void check_manifest_text(const Reader& r, const YAML::Node& at, const std::string& key,
@@ -92,6 +95,26 @@ std::string config_hash(const RunOptions& o) {
   return hex64(vorbench::fnv1a(yaml.data(), yaml.size()));
 }
 
+// The paradigm options of a paradigm line (out_dir: its folder).
+ParadigmOptions paradigm_options(const SweepRun& run, const RunOptions& base,
+                                 const std::string& out_dir) {
+  ParadigmOptions p;
+  p.file = run.paradigm;
+  p.out_dir = out_dir;
+  p.scenarios_dir = base.scenarios_dir;
+  p.source_dir = base.source_dir;
+  p.sets = run.sets;
+  p.seed = run.seed;
+  p.plots = base.plots;
+  return p;
+}
+
+std::string line_hash(const SweepRun& run, const RunOptions& base) {
+  if (run.paradigm.empty()) return config_hash(run_options(run, base));
+  const std::string text = paradigm_config_text(paradigm_options(run, base, "paradigm"));
+  return hex64(vorbench::fnv1a(text.data(), text.size()));
+}
+
 std::vector<std::string> split(const std::string& text, char sep) {
   std::vector<std::string> parts;
   std::string part;
@@ -111,22 +134,27 @@ std::string csv_number(double v) { return std::isfinite(v) ? vorbench::format_nu
 
 }  // namespace
 
-SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_dir) {
+SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_dir,
+                          const std::string& paradigms_dir) {
   const YAML::Node root =
       load_yaml_map(path, "sweep", "scenarios, seeds, grid or zip", "sweeps/example.yaml");
   const Reader r{path};
   r.check_keys(root, "", {std::begin(kTopKeys), std::end(kTopKeys)});
-  for (const char* key : {"scenarios", "seeds"})
-    if (!root[key])
-      throw ScenarioError(
-          path, 1, key, "missing. Fix: add `" + std::string(key) + ":` (see sweeps/example.yaml)");
+  if (!root["seeds"])
+    throw ScenarioError(path, 1, "seeds", "missing. Fix: add `seeds:` (see sweeps/example.yaml)");
+  if (!root["scenarios"] && !root["paradigms"])
+    throw ScenarioError(path, 1, "scenarios",
+                        "missing (and no paradigms). Fix: add `scenarios:` or `paradigms:` (see "
+                        "sweeps/example.yaml, sweeps/paradigm_example.yaml)");
   SweepSpec spec;
   spec.file = path;
   spec.name = root["name"] ? r.file_name(root["name"], "name") : fs::path(path).stem().string();
 
   // Scenarios: names in scenarios/, or paths relative to the SPEC's folder.
   const YAML::Node scenarios = root["scenarios"];
-  for (const std::string& given : scalar_list(r, scenarios, "scenarios", "[h30, h150]")) {
+  for (const std::string& given :
+       scenarios ? scalar_list(r, scenarios, "scenarios", "[h30, h150]")
+                 : std::vector<std::string>{}) {
     std::string s = given;
     const bool is_path =
         s.find('/') != std::string::npos || s.ends_with(".yaml") || s.ends_with(".yml");
@@ -142,6 +170,62 @@ SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_
     spec.scenarios.push_back(s);
   }
 
+  // Paradigms: names in paradigms/, or paths relative to the SPEC's folder. Each one's base
+  // scenario (what a value is checked against) and the keys its blocks set themselves.
+  std::vector<std::string> check_scenarios = spec.scenarios;
+  std::map<std::string, std::string> block_keys;  // key -> "paradigm 'NAME' block N"
+  std::string stateful;                            // the first paradigm from a saved state
+  const YAML::Node paradigms = root["paradigms"];
+  const std::string pdir = paradigms_dir.empty()
+                               ? (fs::path(scenarios_dir).parent_path() / "paradigms").string()
+                               : paradigms_dir;
+  for (const std::string& given :
+       paradigms ? scalar_list(r, paradigms, "paradigms", "[gain_down_up, mine.yaml]")
+                 : std::vector<std::string>{}) {
+    const bool is_path = given.find('/') != std::string::npos || given.ends_with(".yaml") ||
+                         given.ends_with(".yml");
+    std::string file = is_path ? given : (fs::path(pdir) / (given + ".yaml")).string();
+    if (!fs::path(file).is_absolute())
+      file = fs::absolute(fs::path(path).parent_path() / file).lexically_normal().string();
+    if (!fs::exists(file))
+      r.fail(paradigms, "paradigms",
+             "'" + given + "': no paradigm file " + file +
+                 ". Fix: give a name of paradigms/ (e.g. gain_down_up) or a path to a paradigm "
+                 "file (relative to the SPEC's folder)");
+    ExperimentConfig config;
+    ParamRegistry registry = make_registry(&config);
+    Paradigm p;
+    try {
+      p = load_paradigm(file, scenarios_dir, registry);
+    } catch (const std::exception& e) {
+      r.fail(paradigms, "paradigms", "'" + given + "' does not load: " + e.what());
+    }
+    if (!p.state.empty() && stateful.empty()) stateful = "'" + p.name + "' continues " + p.state;
+    const Scenario base = load_scenario(p.scenario, scenarios_dir, registry);
+    for (std::size_t i = 0; i < p.blocks.size(); ++i) {
+      std::vector<std::string> sets = block_sets(p.blocks[i], base);
+      sets.push_back("trials=");
+      for (const auto& kv : sets)
+        block_keys.emplace(kv.substr(0, kv.find('=')),
+                           "paradigm '" + p.name + "' (" + file + ") block " +
+                               std::to_string(i + 1) + " (line " +
+                               std::to_string(p.blocks[i].line) + ")");
+    }
+    check_scenarios.push_back(p.scenario);
+    spec.paradigms.push_back(file);
+  }
+  auto refuse_block_key = [&](const YAML::Node& at, const std::string& key,
+                              const std::string& where) {
+    const auto it = block_keys.find(key);
+    if (it != block_keys.end())
+      r.fail(at, where + key,
+             "is set by " + it->second +
+                 " itself (every block gives its trials, visual_gain, dark and learning), so "
+                 "this value would not reach it. Fix: change it in the paradigm's blocks, or "
+                 "put the paradigms in a SPEC of their own without this key");
+  };
+
+  if (const YAML::Node t = root["trials"]) refuse_block_key(t, "trials", "");
   if (const YAML::Node t = root["trials"])
     spec.sets.push_back("trials=" + std::to_string(r.whole(t, "trials", 1, 100000, "trials")));
   if (const YAML::Node b = root["backend"])
@@ -172,12 +256,19 @@ SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_
     }
   }
 
+  if (!stateful.empty() && spec.seeds.size() > 1)
+    r.fail(seeds, "seeds",
+           "paradigm " + stateful +
+               ", a saved state whose random streams go on: every seed would run the same. "
+               "Fix: give one seed, or a paradigm that starts from a fresh network (no state:)");
+
   std::map<std::string, int> key_line;  // every key set or swept, where
   auto claim = [&](const YAML::Node& key_node, const std::string& key, const std::string& where) {
     if (key == "seed" || key == "name" || key == "load_state")
       r.fail(key_node, where + key,
              "cannot be set or swept here (seeds: gives the seeds; a run's name and state are "
              "its own). Fix: remove it");
+    refuse_block_key(key_node, key, where);
     const int line = key_node.Mark().line + 1;
     const auto [at, inserted] = key_line.emplace(key, line);
     if (!inserted)
@@ -194,7 +285,7 @@ SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_
     ExperimentConfig config;
     ParamRegistry registry = make_registry(&config);
     try {
-      Scenario sc = load_scenario(spec.scenarios.front(), scenarios_dir, registry);
+      Scenario sc = load_scenario(check_scenarios.front(), scenarios_dir, registry);
       apply_set(sc, key + "=" + value, registry, where);
     } catch (const ScenarioError& e) {
       // Its message without the "SOURCE: key 'KEY': " it starts with: this error names them.
@@ -290,59 +381,75 @@ std::vector<SweepRun> expand_sweep(const SweepSpec& spec, const std::string& sce
     points = std::move(next);
   }
   // A directory label per key: its last dotted part, unless two axes share it.
-  std::map<std::string, std::string> label;
+  std::map<std::string, std::string> label_of;
   std::map<std::string, int> last_count;
   auto last_part = [](const std::string& k) { return k.substr(k.rfind('.') + 1); };
   for (const auto& a : spec.axes) ++last_count[last_part(a.key)];
   for (const auto& a : spec.axes)
-    label[a.key] = last_count[last_part(a.key)] > 1 ? a.key : last_part(a.key);
+    label_of[a.key] = last_count[last_part(a.key)] > 1 ? a.key : last_part(a.key);
 
-  const std::size_t total = spec.scenarios.size() * points.size() * spec.seeds.size();
+  const std::size_t total =
+      (spec.scenarios.size() + spec.paradigms.size()) * points.size() * spec.seeds.size();
   const int width = std::max<int>(4, static_cast<int>(std::to_string(total - 1).size()));
   std::vector<SweepRun> runs;
   RunOptions base;
   base.scenarios_dir = scenarios_dir;
-  for (const auto& scenario : spec.scenarios) {
-    ExperimentConfig config;
-    ParamRegistry registry = make_registry(&config);
-    const std::string scenario_name = load_scenario(scenario, scenarios_dir, registry).name;
+  // The lines of one scenario (paradigm: its file) named `label` in the directory names.
+  auto add_lines = [&](const std::string& scenario, const std::string& paradigm,
+                       const std::string& label) {
     for (const auto& point : points)
       for (std::uint64_t seed : spec.seeds) {
         SweepRun run;
         run.index = static_cast<int>(runs.size());
         run.scenario = scenario;
+        run.paradigm = paradigm;
         run.swept = point;
         run.seed = seed;
         run.sets = spec.sets;
         for (const auto& [k, v] : point) run.sets.push_back(k + "=" + v);
         try {
-          run.config_hash = config_hash(run_options(run, base));
+          run.config_hash = line_hash(run, base);
         } catch (const std::exception& e) {
           std::string sets;
           for (const auto& s : run.sets) sets += " --set " + s;
           throw ScenarioError(spec.file, 0, "",
-                              "run " + std::to_string(run.index) + " (" + scenario_name + sets +
+                              "run " + std::to_string(run.index) + " (" +
+                                  (paradigm.empty() ? "" : "paradigm ") + label + sets +
                                   " --seed " + std::to_string(seed) +
                                   ") does not resolve: " + e.what());
         }
         std::string index = std::to_string(run.index);
         index.insert(0, static_cast<std::size_t>(width) - index.size(), '0');
-        run.dir = index + "_" + scenario_name;
-        for (const auto& [k, v] : point) run.dir += "_" + label[k] + "=" + v;
+        run.dir = index + "_" + label;
+        for (const auto& [k, v] : point) run.dir += "_" + label_of[k] + "=" + v;
         run.dir = safe_name(run.dir + "_seed" + std::to_string(seed));
         runs.push_back(std::move(run));
       }
+  };
+  for (const auto& scenario : spec.scenarios) {
+    ExperimentConfig config;
+    ParamRegistry registry = make_registry(&config);
+    add_lines(scenario, "", load_scenario(scenario, scenarios_dir, registry).name);
+  }
+  for (const auto& file : spec.paradigms) {
+    ExperimentConfig config;
+    ParamRegistry registry = make_registry(&config);
+    const Paradigm p = load_paradigm(file, scenarios_dir, registry);
+    add_lines(p.scenario, file, p.name);
   }
   return runs;
 }
 
 std::string manifest_tsv(const SweepSpec& spec, const std::vector<SweepRun>& runs) {
+  const bool paradigms = !spec.paradigms.empty();
   std::ostringstream os;
-  os << "index\tscenario\tseed";
+  os << "index\tscenario" << (paradigms ? "\tparadigm" : "") << "\tseed";
   for (const auto& a : spec.axes) os << '\t' << a.key;
   os << "\tsets\tconfig_hash\trun_dir\n";
   for (const auto& run : runs) {
-    os << run.index << '\t' << run.scenario << '\t' << run.seed;
+    os << run.index << '\t' << run.scenario;
+    if (paradigms) os << '\t' << run.paradigm;
+    os << '\t' << run.seed;
     for (const auto& kv : run.swept) os << '\t' << kv.second;
     std::string sets;
     for (const auto& s : run.sets) sets += (sets.empty() ? "" : ";") + s;
@@ -360,25 +467,32 @@ SweepManifest read_manifest(const std::string& sweep_dir) {
   std::string line;
   std::getline(in, line);
   const std::vector<std::string> header = split(line, '\t');
-  if (header.size() < 6 || header[0] != "index" || header[1] != "scenario" || header[2] != "seed" ||
-      header[header.size() - 3] != "sets" || header[header.size() - 2] != "config_hash" ||
-      header.back() != "run_dir")
+  const bool paradigms = header.size() > 2 && header[2] == "paradigm";
+  const std::size_t first_key = paradigms ? 4 : 3;  // the seed's column + 1
+  if (header.size() < first_key + 3 || header[0] != "index" || header[1] != "scenario" ||
+      header[first_key - 1] != "seed" || header[header.size() - 3] != "sets" ||
+      header[header.size() - 2] != "config_hash" || header.back() != "run_dir")
     throw RunFileError(path, 1,
                        "is not a sweep manifest's header. Fix: expand the sweep again into a new "
                        "--out");
   SweepManifest m;
-  m.keys.assign(header.begin() + 3, header.end() - 3);
+  m.paradigms = paradigms;
+  m.keys.assign(header.begin() + static_cast<std::ptrdiff_t>(first_key), header.end() - 3);
   for (int n = 2; std::getline(in, line); ++n) {
     const std::vector<std::string> f = split(line, '\t');
     SweepRun run;
-    bool ok = f.size() == header.size() && f[0] == std::to_string(m.runs.size()) && !f[2].empty() &&
-              f[2].find_first_not_of("0123456789") == std::string::npos && f[2].size() <= 20 &&
-              !f.back().empty() && f.back().find('/') == std::string::npos && f.back() != "..";
+    const std::string& seed = f.size() == header.size() ? f[first_key - 1] : line;
+    bool ok = f.size() == header.size() && f[0] == std::to_string(m.runs.size()) &&
+              !seed.empty() && seed.find_first_not_of("0123456789") == std::string::npos &&
+              seed.size() <= 20 && !f.back().empty() && f.back().find('/') == std::string::npos &&
+              f.back() != "..";
     if (ok) {
       run.index = static_cast<int>(m.runs.size());
       run.scenario = f[1];
-      run.seed = std::stoull(f[2]);
-      for (std::size_t k = 0; k < m.keys.size(); ++k) run.swept.emplace_back(m.keys[k], f[3 + k]);
+      if (paradigms) run.paradigm = f[2];
+      run.seed = std::stoull(seed);
+      for (std::size_t k = 0; k < m.keys.size(); ++k)
+        run.swept.emplace_back(m.keys[k], f[first_key + k]);
       const std::string& sets = f[f.size() - 3];
       if (!sets.empty()) run.sets = split(sets, ';');
       run.config_hash = f[f.size() - 2];
@@ -461,6 +575,31 @@ SweepRunState sweep_run_state(const std::string& run_dir) {
   return SweepRunState::kFailed;
 }
 
+SweepRunState paradigm_folder_state(const std::string& dir) {
+  if (run_dir_locked(dir)) return SweepRunState::kRunning;
+  std::error_code ec;
+  bool empty = true;
+  if (fs::is_directory(dir, ec))
+    for (const auto& e : fs::directory_iterator(dir, ec))
+      empty = empty && e.path().filename() == kRunLockFile;
+  if (empty) return SweepRunState::kPending;
+  try {
+    const ParadigmRecord r = read_paradigm_record(dir);
+    bool done = r.status == "complete" && r.blocks > 0 &&
+                r.block_dirs.size() == static_cast<std::size_t>(r.blocks);
+    for (const auto& b : r.block_dirs)
+      done = done && sweep_run_state((fs::path(dir) / b).string()) == SweepRunState::kDone;
+    return done ? SweepRunState::kDone : SweepRunState::kFailed;
+  } catch (const std::exception&) {
+    return SweepRunState::kFailed;  // no paradigm.json: killed, or half written
+  }
+}
+
+SweepRunState sweep_run_state(const std::string& sweep_dir, const SweepRun& run) {
+  const std::string dir = sweep_run_dir(sweep_dir, run);
+  return run.paradigm.empty() ? sweep_run_state(dir) : paradigm_folder_state(dir);
+}
+
 RunResult run_sweep_task(const std::string& sweep_dir, int index, const RunOptions& base,
                          const ProgressFn& progress) {
   const SweepManifest m = read_manifest(sweep_dir);
@@ -476,18 +615,19 @@ RunResult run_sweep_task(const std::string& sweep_dir, int index, const RunOptio
   RunResult result;
   result.scenario = run.dir;
   result.out_dir = o.out_dir;
-  const SweepRunState state = sweep_run_state(o.out_dir);
+  const SweepRunState state = sweep_run_state(sweep_dir, run);
   if (state == SweepRunState::kDone) {
     result.ok = true;
     result.error = "already complete";
     return result;
   }
   try {
-    const std::string hash = config_hash(o);
+    const std::string hash = line_hash(run, base);
     if (hash != run.config_hash) {
       result.error = "run " + std::to_string(index) + " now resolves to config hash " + hash +
-                     ", the manifest says " + run.config_hash +
-                     " (its scenario file or the parameters' defaults changed since the sweep "
+                     ", the manifest says " + run.config_hash + " (its " +
+                     (run.paradigm.empty() ? "scenario file" : "paradigm file, its scenario") +
+                     " or the parameters' defaults changed since the sweep "
                      "was expanded), so it was not run. Fix: expand the sweep again into a new "
                      "--out";
       return result;
@@ -497,22 +637,61 @@ RunResult run_sweep_task(const std::string& sweep_dir, int index, const RunOptio
     return result;
   }
   o.force = state == SweepRunState::kFailed;  // a failed or killed run is replaced
-  return run_scenario(o, progress);
+  if (run.paradigm.empty()) return run_scenario(o, progress);
+  ParadigmOptions p = paradigm_options(run, base, o.out_dir);
+  p.force = o.force;
+  try {
+    const ParadigmResult r =
+        run_paradigm(p, [&](int, int, int, int, int all_done, int all, double wall_s) {
+          if (progress) progress(run.dir, all_done, all, wall_s);
+        });
+    result.ok = r.ok();
+    result.error = r.error;
+    result.interrupted_by = r.interrupted_by;
+    if (!r.runs.empty()) result.first = r.runs.front().first, result.last = r.runs.back().last;
+  } catch (const std::exception& e) {
+    result.error = e.what();
+  }
+  return result;
 }
+
+namespace {
+// sweep.csv's header for manifest `m`.
+std::vector<std::string> sweep_csv_header(const SweepManifest& m) {
+  std::vector<std::string> h(std::begin(kSweepCsvFirst), std::end(kSweepCsvFirst));
+  if (m.paradigms) h.insert(h.begin() + 2, "paradigm");
+  h.insert(h.end(), m.keys.begin(), m.keys.end());
+  h.insert(h.end(), std::begin(kSweepCsvMetrics), std::end(kSweepCsvMetrics));
+  h.push_back("config_hash");
+  h.push_back("run_dir");
+  return h;
+}
+}  // namespace
 
 std::string sweep_csv(const std::string& sweep_dir, int* complete_runs) {
   const SweepManifest m = read_manifest(sweep_dir);
   std::ostringstream os;
-  for (const char* c : kSweepCsvFirst) os << (c == kSweepCsvFirst[0] ? "" : ",") << c;
-  for (const auto& k : m.keys) os << ',' << k;
-  for (const char* c : kSweepCsvMetrics) os << ',' << c;
-  os << ",config_hash,run_dir\n";
+  for (const std::string& c : sweep_csv_header(m)) os << (c == "index" ? "" : ",") << c;
+  os << '\n';
   int complete = 0;
   for (const auto& run : m.runs) {
     const std::string dir = sweep_run_dir(sweep_dir, run);
-    const SweepRunState state = sweep_run_state(dir);
+    const SweepRunState state = sweep_run_state(sweep_dir, run);
     std::string scenario = run.scenario;
     std::optional<RunSummary> summary;
+    if (!run.paradigm.empty()) {
+      // A paradigm line: its base scenario and name; its measures are per block
+      // (sweep_paradigms.csv).
+      scenario = fs::path(run.scenario).stem().string();
+      const std::string name = state == SweepRunState::kDone ? read_paradigm_record(dir).name
+                                                              : fs::path(run.paradigm).stem().string();
+      complete += state == SweepRunState::kDone;
+      os << run.index << ',' << scenario << ',' << name << ',' << sweep_run_state_name(state) << ','
+         << run.seed;
+      for (const auto& kv : run.swept) os << ',' << kv.second;
+      os << ",,,,,,," << ',' << run.config_hash << ',' << run.dir << '\n';
+      continue;
+    }
     if (state == SweepRunState::kDone) {
       RunStatus status;
       summary = read_run_summary(dir, &status);
@@ -520,7 +699,8 @@ std::string sweep_csv(const std::string& sweep_dir, int* complete_runs) {
     } else {
       scenario = fs::path(run.scenario).stem().string();  // a name, or a path's file stem
     }
-    os << run.index << ',' << scenario << ',' << sweep_run_state_name(state) << ',' << run.seed;
+    os << run.index << ',' << scenario << (m.paradigms ? "," : "") << ','
+       << sweep_run_state_name(state) << ',' << run.seed;
     for (const auto& kv : run.swept) os << ',' << kv.second;
     if (summary && summary->first && summary->last) {
       ++complete;
@@ -541,11 +721,8 @@ std::string sweep_csv(const std::string& sweep_dir, int* complete_runs) {
 SweepTable parse_sweep_csv(const std::string& text, const std::string& path,
                            const SweepManifest& manifest) {
   const std::string fix = ". Fix: write it again with `vorbench sweep report`";
-  std::vector<std::string> header(std::begin(kSweepCsvFirst), std::end(kSweepCsvFirst));
-  header.insert(header.end(), manifest.keys.begin(), manifest.keys.end());
-  header.insert(header.end(), std::begin(kSweepCsvMetrics), std::end(kSweepCsvMetrics));
-  header.push_back("config_hash");
-  header.push_back("run_dir");
+  const std::vector<std::string> header = sweep_csv_header(manifest);
+  const std::size_t p = manifest.paradigms ? 1 : 0;  // the paradigm column shifts the rest
   std::istringstream in(text);
   std::string line;
   if (!std::getline(in, line) || split(line, ',') != header)
@@ -553,7 +730,8 @@ SweepTable parse_sweep_csv(const std::string& text, const std::string& path,
                        "is not the header of this sweep's sweep.csv (its manifest's keys)" + fix);
   SweepTable table;
   table.keys = manifest.keys;
-  const std::size_t first_metric = 4 + manifest.keys.size();
+  table.paradigms = manifest.paradigms;
+  const std::size_t first_metric = 4 + p + manifest.keys.size();
   int n = 1;
   for (; std::getline(in, line); ++n) {
     if (in.eof() && !text.empty() && text.back() != '\n')
@@ -569,19 +747,20 @@ SweepTable parse_sweep_csv(const std::string& text, const std::string& path,
     if (f.size() != header.size())
       throw bad("has " + std::to_string(f.size()) + " fields, the header " +
                 std::to_string(header.size()));
-    if (f[0] != std::to_string(i) || f.back() != run.dir || f[3] != std::to_string(run.seed))
+    if (f[0] != std::to_string(i) || f.back() != run.dir || f[3 + p] != std::to_string(run.seed))
       throw bad("does not match the manifest (index, seed or run_dir)");
     SweepRow row;
     row.index = static_cast<int>(i);
     row.scenario = f[1];
-    row.status = f[2];
+    if (p) row.paradigm = f[2];
+    row.status = f[2 + p];
     bool known = false;
     for (auto s : {SweepRunState::kDone, SweepRunState::kRunning, SweepRunState::kFailed,
                    SweepRunState::kPending})
       known = known || row.status == sweep_run_state_name(s);
     if (!known) throw bad("status '" + row.status + "' is not done, running, failed or pending");
     row.seed = run.seed;
-    row.swept.assign(f.begin() + 4, f.begin() + static_cast<std::ptrdiff_t>(first_metric));
+    row.swept.assign(f.begin() + 4 + static_cast<std::ptrdiff_t>(p), f.begin() + static_cast<std::ptrdiff_t>(first_metric));
     for (int k = 0; k < kSweepCsvMetricCount; ++k) {
       const std::string& v = f[first_metric + static_cast<std::size_t>(k)];
       row.metrics[k] = NAN;
@@ -611,9 +790,66 @@ SweepTable read_sweep_table(const std::string& sweep_dir, bool fresh) {
   return parse_sweep_csv(std::string((std::istreambuf_iterator<char>(in)), {}), path.string(), m);
 }
 
+std::string sweep_paradigms_csv(const std::string& sweep_dir) {
+  const SweepManifest m = read_manifest(sweep_dir);
+  std::ostringstream os;
+  for (const char* c : kSweepParadigmFirst) os << (c == kSweepParadigmFirst[0] ? "" : ",") << c;
+  for (const auto& k : m.keys) os << ',' << k;
+  for (const char* c : kSweepParadigmBlockColumns) os << ',' << c;
+  os << '\n';
+  for (const auto& run : m.runs) {
+    if (run.paradigm.empty() || sweep_run_state(sweep_dir, run) != SweepRunState::kDone) continue;
+    const std::string dir = sweep_run_dir(sweep_dir, run);
+    const ParadigmRecord record = read_paradigm_record(dir);
+    // The paradigm's own table: each block's name, visual gain and trials to criterion.
+    const std::string table_path = (fs::path(dir) / "paradigm.csv").string();
+    std::ifstream in(table_path);
+    std::string line;
+    std::getline(in, line);
+    const std::vector<std::string> header = split(line, ',');
+    auto column = [&](const char* name) {
+      const auto it = std::find(header.begin(), header.end(), name);
+      if (it == header.end())
+        throw RunFileError(table_path, 1,
+                           std::string("has no column ") + name +
+                               ". Fix: run the paradigm again (delete its folder, then resume "
+                               "the sweep)");
+      return static_cast<std::size_t>(it - header.begin());
+    };
+    const std::size_t c_name = column("name"), c_dir = column("run_dir"),
+                      c_gain = column("visual_gain"), c_ttc = column("trials_to_criterion"),
+                      c_criterion = column("criterion");
+    for (std::size_t b = 0; b < record.block_dirs.size(); ++b) {
+      std::vector<std::string> f;
+      if (std::getline(in, line)) f = split(line, ',');
+      if (f.size() != header.size() || f[c_dir] != record.block_dirs[b])
+        throw RunFileError(table_path, static_cast<int>(b) + 2,
+                           "is not the row of block " + record.block_dirs[b] +
+                               " that paradigm.json lists. Fix: run the paradigm again (delete "
+                               "its folder, then resume the sweep)");
+      const std::string block_dir = (fs::path(dir) / record.block_dirs[b]).string();
+      RunStatus status;
+      const RunSummary summary = read_run_summary(block_dir, &status);
+      if (!summary.last)
+        throw RunFileError(block_dir + "/" + run_file::kSummary, 0,
+                           "has no last trial. Fix: run the paradigm again");
+      os << run.index << ',' << record.name << ',' << run.seed;
+      for (const auto& kv : run.swept) os << ',' << kv.second;
+      os << ',' << b + 1 << ',' << f[c_name] << ',' << summary.trials << ',' << f[c_gain] << ','
+         << csv_number(summary.last->gain) << ',' << csv_number(summary.last->mae_deg_s) << ','
+         << f[c_ttc] << ',' << f[c_criterion] << ',' << run.dir << '/' << record.block_dirs[b]
+         << '\n';
+    }
+  }
+  return os.str();
+}
+
 int write_sweep_csv(const std::string& sweep_dir) {
   int complete = 0;
   const std::string text = sweep_csv(sweep_dir, &complete);
+  if (read_manifest(sweep_dir).paradigms)
+    write_file_atomically((fs::path(sweep_dir) / kParadigmsCsv).string(),
+                          sweep_paradigms_csv(sweep_dir));
   write_file_atomically((fs::path(sweep_dir) / kCsv).string(), text);
   return complete;
 }

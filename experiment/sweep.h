@@ -6,6 +6,11 @@
 // file is written by two runs. A run whose directory is complete is skipped when the sweep is
 // started again; failed, interrupted and killed ones are run again.
 //
+// A SPEC may also name paradigms (experiment/paradigm.h; with scenarios or instead of them): a
+// paradigm line runs the paradigm's blocks, each with the line's --set values (before the
+// block's own) and its seed, into its directory under runs/ (a run directory per block,
+// paradigm.csv, paradigm.md, paradigm.json); the report adds sweep_paradigms.csv, a row per block.
+//
 // Sweep folder: spec.yaml (a copy of the SPEC as given), manifest.tsv, runs/NAME/ (run
 // directories), logs/ (one log per task), slurm/ (array.sbatch, gather.sbatch, submit.sh, jobs:
 // the submitted job ids), sweep.csv, sweep.md and sweep_*.png (`vorbench sweep report`).
@@ -37,39 +42,51 @@ struct SweepSpec {
   std::string file;  // where it was loaded from
   std::string name;
   std::vector<std::string> scenarios;  // names or paths (a path relative to the SPEC's folder)
+  std::vector<std::string> paradigms;  // paradigm files, resolved (a name: paradigms/NAME.yaml)
   std::vector<std::string> sets;       // fixed for every run: KEY=VALUE
   std::vector<SweepAxis> axes;         // grid axes in SPEC order, then the zip axes
   std::vector<std::uint64_t> seeds;
   SlurmOptions slurm;
 };
 
-// Loads and checks a SPEC: keys, types, every scenario and every run's resolved configuration
-// (each value of each axis with the scenarios). Throws ScenarioError naming the file, line, key
-// and fix.
-SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_dir);
+// Loads and checks a SPEC: keys, types, every scenario and paradigm and every run's resolved
+// configuration (each value of each axis with the scenarios). A paradigm's blocks give their own
+// trials, visual gain, dark and learning: a SPEC with paradigms refuses `trials` and any key one
+// of its blocks sets itself, and more than one seed for a paradigm that continues a saved state
+// (its random streams go on from the state: every seed would run the same). Paradigm names are
+// looked up in `paradigms_dir` (empty: the folder paradigms/ beside `scenarios_dir`). Throws
+// ScenarioError naming the file, line, key and fix.
+SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_dir,
+                          const std::string& paradigms_dir = "");
 
 struct SweepRun {
   int index = 0;
-  std::string scenario;                                    // as SPEC gives it
+  std::string scenario;  // as SPEC gives it; a paradigm line: the paradigm's base scenario file
+  std::string paradigm;  // a paradigm line: the paradigm file; empty: a scenario run
   std::vector<std::pair<std::string, std::string>> swept;  // key, value of each axis
   std::uint64_t seed = 0;
   std::vector<std::string> sets;  // every --set of the run (fixed, then swept)
-  std::string config_hash;        // FNV-1a 64 (hex) of the run's resolved config.yaml
-  std::string dir;                // the run directory's name under runs/
+  // FNV-1a 64 (hex) of the run's resolved config.yaml; a paradigm line: of its
+  // paradigm_config_text (experiment/paradigm.h: every block's resolved configuration)
+  std::string config_hash;
+  std::string dir;  // the run directory's name under runs/
 };
 
 // The runs of SPEC: scenarios x (grid product x zip) x seeds, in that order (seeds innermost),
-// each resolved (resolve_scenario) for its config hash. The directory names are
-// NNNN_SCENARIO_KEY=VALUE_..._seedS (KEY the last part of a dotted key unless two axes share it),
-// characters other than letters, digits and . + - = replaced by '_'.
+// then the paradigms likewise, each resolved (resolve_scenario) for its config hash. The
+// directory names are NNNN_SCENARIO_KEY=VALUE_..._seedS (a paradigm line: its name for
+// SCENARIO; KEY the last part of a dotted key unless two axes share it), characters other than
+// letters, digits and . + - = replaced by '_'.
 std::vector<SweepRun> expand_sweep(const SweepSpec& spec, const std::string& scenarios_dir);
 
-// manifest.tsv: a header, then one line per run: index, scenario, seed, the swept values (a
-// column per axis key), sets (';'-joined), config_hash, run_dir.
+// manifest.tsv: a header, then one line per run: index, scenario, (a SPEC with paradigms:
+// paradigm, empty on scenario lines), seed, the swept values (a column per axis key), sets
+// (';'-joined), config_hash, run_dir.
 std::string manifest_tsv(const SweepSpec& spec, const std::vector<SweepRun>& runs);
 
 struct SweepManifest {
   std::vector<std::string> keys;  // the swept keys
+  bool paradigms = false;         // it has a paradigm column (its SPEC names paradigms)
   std::vector<SweepRun> runs;
 };
 // Reads SWEEP/manifest.tsv. Throws RunFileError naming the file and line.
@@ -87,10 +104,17 @@ enum class SweepRunState { kDone, kRunning, kFailed, kPending };
 const char* sweep_run_state_name(SweepRunState state);
 SweepRunState sweep_run_state(const std::string& run_dir);
 std::string sweep_run_dir(const std::string& sweep_dir, const SweepRun& run);
+// A paradigm's folder: done when paradigm.json says complete and lists every block, each a
+// complete run directory; running while its process holds the folder's lock; pending when it
+// is absent or empty; failed otherwise (failed, interrupted, killed, half written).
+SweepRunState paradigm_folder_state(const std::string& dir);
+// The state of a manifest line: sweep_run_state of a run, paradigm_folder_state of a paradigm.
+SweepRunState sweep_run_state(const std::string& sweep_dir, const SweepRun& run);
 
 // One task: runs line INDEX of SWEEP's manifest into its run directory (replacing a failed or
-// killed run; a complete one is left as it is). Checks first that the run resolves to the
-// manifest's config hash (a scenario file changed since the expansion is refused).
+// killed run; a complete one is left as it is), or its paradigm into its folder (the same).
+// Checks first that the run resolves to the manifest's config hash (a scenario or paradigm
+// file changed since the expansion is refused).
 RunResult run_sweep_task(const std::string& sweep_dir, int index, const RunOptions& base,
                          const ProgressFn& progress);
 
@@ -106,6 +130,7 @@ inline constexpr int kSweepCsvMetricCount = 7;
 struct SweepRow {
   int index = 0;
   std::string scenario;
+  std::string paradigm;  // the paradigm's name on a paradigm line (its metrics are empty)
   std::string status;  // sweep_run_state_name: done, running, failed, pending
   std::uint64_t seed = 0;
   std::vector<std::string> swept;             // the swept values, in the order of SweepTable::keys
@@ -114,6 +139,7 @@ struct SweepRow {
 };
 struct SweepTable {
   std::vector<std::string> keys;  // the swept keys
+  bool paradigms = false;         // sweep.csv has the paradigm column
   std::vector<SweepRow> rows;
 };
 
@@ -131,12 +157,26 @@ SweepTable parse_sweep_csv(const std::string& text, const std::string& path,
 // report would write now (sweep_csv), parsed the same way.
 SweepTable read_sweep_table(const std::string& sweep_dir, bool fresh = false);
 
-// Writes SWEEP/sweep.csv: one row per manifest line: index, scenario, status, seed, the swept
-// keys, then (complete runs only; empty otherwise) mae_first_deg_s, mae_last_deg_s, mae_ratio,
+// Writes SWEEP/sweep.csv: one row per manifest line: index, scenario, (paradigm, when the
+// manifest has paradigms), status, seed, the swept keys, then (complete runs only; empty otherwise) mae_first_deg_s, mae_last_deg_s, mae_ratio,
 // gain_last, phase_last_deg, cf_first_hz, cf_last_hz, config_hash, run_dir. Only what the runs
 // computed goes in it (no wall times): the same runs give the same bytes under any executor.
+// When the manifest has paradigms, also writes sweep_paradigms.csv (sweep_paradigms_csv).
 // Returns the number of complete runs.
 int write_sweep_csv(const std::string& sweep_dir);
+
+// sweep_paradigms.csv's columns: these, the swept keys, then kSweepParadigmBlockColumns.
+inline constexpr const char* kSweepParadigmFirst[] = {"index", "paradigm", "seed"};
+inline constexpr const char* kSweepParadigmBlockColumns[] = {
+    "block",     "block_name",     "trials",
+    "visual_gain", "gain_last",    "mae_last_deg_s",
+    "trials_to_criterion", "criterion", "run_dir"};
+// sweep_paradigms.csv's text: a row per block of every complete paradigm line, in manifest
+// order: its index, paradigm name, seed, swept values, then the block's number (1-based), name,
+// trials, visual_gain, gain and MAE of its last trial (the block's summary.json),
+// trials_to_criterion (the paradigm's paradigm.csv; empty: not reached) and criterion, and the
+// block's run directory (relative to runs/). Throws RunFileError for an unreadable block.
+std::string sweep_paradigms_csv(const std::string& sweep_dir);
 
 // The Slurm array's index list of `indices` (sorted): ranges a-b joined by ',', then %K when
 // max_parallel > 0, e.g. "0-3,7,9-11%2".

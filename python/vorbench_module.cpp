@@ -310,6 +310,7 @@ py::list sweep_manifest(const std::string& sweep_dir) {
     py::dict d;
     d["index"] = run.index;
     d["scenario"] = run.scenario;
+    d["paradigm"] = run.paradigm;  // empty: a scenario run
     d["seed"] = run.seed;
     py::dict swept;
     for (const auto& [key, value] : run.swept) swept[py::str(key)] = value;
@@ -340,12 +341,13 @@ py::dict sweep_table_columns(const std::string& sweep_dir, bool fresh) {
   const experiment::SweepTable t = experiment::read_sweep_table(sweep_dir, fresh);
   std::vector<std::int64_t> index;
   std::vector<std::uint64_t> seed;
-  std::vector<std::string> scenario, status, hash, run_dir;
+  std::vector<std::string> scenario, paradigm, status, hash, run_dir;
   std::vector<std::vector<std::string>> swept(t.keys.size());
   std::vector<std::vector<double>> metrics(experiment::kSweepCsvMetricCount);
   for (const auto& r : t.rows) {
     index.push_back(r.index);
     scenario.push_back(r.scenario);
+    paradigm.push_back(r.paradigm);
     status.push_back(r.status);
     seed.push_back(r.seed);
     for (std::size_t k = 0; k < t.keys.size(); ++k) swept[k].push_back(r.swept[k]);
@@ -357,6 +359,7 @@ py::dict sweep_table_columns(const std::string& sweep_dir, bool fresh) {
   py::dict d;
   d["index"] = owned_array(std::move(index));
   d["scenario"] = py::array(py::cast(scenario));
+  if (t.paradigms) d["paradigm"] = py::array(py::cast(paradigm));
   d["status"] = py::array(py::cast(status));
   d["seed"] = owned_array(std::move(seed));
   for (std::size_t k = 0; k < t.keys.size(); ++k) d[py::str(t.keys[k])] = text_column(swept[k]);
@@ -517,7 +520,7 @@ PYBIND11_MODULE(_core, m) {
         std::vector<std::string> states;
         for (const auto& run : m.runs)
           states.emplace_back(
-              ex::sweep_run_state_name(ex::sweep_run_state(ex::sweep_run_dir(sweep_dir, run))));
+              ex::sweep_run_state_name(ex::sweep_run_state(sweep_dir, run)));
         return states;
       },
       py::arg("sweep_dir"), "each manifest line's state (done, running, failed, pending)");
