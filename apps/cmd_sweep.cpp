@@ -283,8 +283,7 @@ const CommandRegistration kSweep{
       status->callback([o] {
         const SweepManifest m = read_manifest(o->dir);
         std::map<SweepRunState, std::vector<std::string>> by_state;
-        for (const auto& run : m.runs)
-          by_state[sweep_run_state(o->dir, run)].push_back(run.dir);
+        for (const auto& run : m.runs) by_state[sweep_run_state(o->dir, run)].push_back(run.dir);
         std::printf("sweep %s: %zu runs:", o->dir.c_str(), m.runs.size());
         for (auto s : {SweepRunState::kDone, SweepRunState::kRunning, SweepRunState::kFailed,
                        SweepRunState::kPending})

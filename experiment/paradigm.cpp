@@ -6,8 +6,8 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -317,9 +317,9 @@ std::vector<RunOptions> paradigm_block_runs(const Paradigm& p, const ParadigmOpt
     r.seed = o.seed;
     r.sets = o.sets;
     for (const auto& s : block_sets(b, base)) r.sets.push_back(s);
-    r.out_dir = (fs::path(o.out_dir) /
-                 (std::string(number.size() < 2 ? "0" : "") + number + "_" + b.name))
-                    .string();
+    r.out_dir =
+        (fs::path(o.out_dir) / (std::string(number.size() < 2 ? "0" : "") + number + "_" + b.name))
+            .string();
     r.plots = o.plots;
     r.force = o.force;
     r.save_state = true;
@@ -474,7 +474,7 @@ ParadigmResult run_paradigm(const ParadigmOptions& o, const ParadigmProgress& pr
   std::ostringstream json;
   json << "{\n  \"schema_version\": 1,\n  \"paradigm\": " << json_string(p.name)
        << ",\n  \"file\": " << json_string(p.file) << ",\n  \"status\": "
-       << json_string(result.ok()              ? "complete"
+       << json_string(result.ok()             ? "complete"
                       : result.interrupted_by ? "interrupted"
                                               : "failed")
        << ",\n  \"blocks\": " << p.blocks.size() << ",\n  \"block_dirs\": [";

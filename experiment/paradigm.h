@@ -112,8 +112,8 @@ struct ParadigmOptions {
   // `state:`), so it is recorded in their config.yaml but draws nothing there. Unset: the base
   // scenario's seed.
   std::optional<std::uint64_t> seed;
-  bool plots = true;              // the blocks' figures and paradigm.png
-  bool force = false;             // replace an earlier paradigm in out_dir
+  bool plots = true;   // the blocks' figures and paradigm.png
+  bool force = false;  // replace an earlier paradigm in out_dir
 };
 
 // Progress after every trial: (block 1-based, blocks, block's trials done, block's trials, trials
@@ -134,8 +134,8 @@ struct ParadigmResult {
 // sets, then the block's own (block_sets), its trials, the seed, the out_dir DIR/NN_NAME; the
 // first block continues the paradigm's state (if any), every later one the previous block's
 // directory. `base` is the base scenario with `options`' sets applied.
-std::vector<RunOptions> paradigm_block_runs(const Paradigm& paradigm, const ParadigmOptions& options,
-                                            const Scenario& base);
+std::vector<RunOptions> paradigm_block_runs(const Paradigm& paradigm,
+                                            const ParadigmOptions& options, const Scenario& base);
 
 // The text a sweep hashes for a paradigm run of `options` (out_dir unused): the paradigm's name,
 // criterion and criterion_trials, then each block's folder name and resolved config.yaml (as
@@ -148,8 +148,8 @@ std::string paradigm_config_text(const ParadigmOptions& options);
 // DIR/paradigm.json as run_paradigm writes it.
 struct ParadigmRecord {
   std::string name;
-  std::string status;  // complete, failed, interrupted
-  int blocks = 0;      // the paradigm's blocks
+  std::string status;                   // complete, failed, interrupted
+  int blocks = 0;                       // the paradigm's blocks
   std::vector<std::string> block_dirs;  // the block folders run (relative to DIR)
   std::string error;
 };

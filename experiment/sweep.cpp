@@ -24,8 +24,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kTopKeys[] = {"name", "scenarios", "paradigms", "trials", "backend",
-                                    "seeds", "set",      "grid",      "zip",    "slurm"};
+constexpr const char* kTopKeys[] = {"name",  "scenarios", "paradigms", "trials", "backend",
+                                    "seeds", "set",       "grid",      "zip",    "slurm"};
 constexpr const char* kSlurmKeys[] = {"partition",    "time",          "mem",  "account",
                                       "max_parallel", "cpus_per_task", "extra"};
 constexpr const char* kManifest = "manifest.tsv";
@@ -152,9 +152,8 @@ SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_
 
   // Scenarios: names in scenarios/, or paths relative to the SPEC's folder.
   const YAML::Node scenarios = root["scenarios"];
-  for (const std::string& given :
-       scenarios ? scalar_list(r, scenarios, "scenarios", "[h30, h150]")
-                 : std::vector<std::string>{}) {
+  for (const std::string& given : scenarios ? scalar_list(r, scenarios, "scenarios", "[h30, h150]")
+                                            : std::vector<std::string>{}) {
     std::string s = given;
     const bool is_path =
         s.find('/') != std::string::npos || s.ends_with(".yaml") || s.ends_with(".yml");
@@ -174,7 +173,7 @@ SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_
   // scenario (what a value is checked against) and the keys its blocks set themselves.
   std::vector<std::string> check_scenarios = spec.scenarios;
   std::map<std::string, std::string> block_keys;  // key -> "paradigm 'NAME' block N"
-  std::string stateful;                            // the first paradigm from a saved state
+  std::string stateful;                           // the first paradigm from a saved state
   const YAML::Node paradigms = root["paradigms"];
   const std::string pdir = paradigms_dir.empty()
                                ? (fs::path(scenarios_dir).parent_path() / "paradigms").string()
@@ -182,8 +181,8 @@ SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_
   for (const std::string& given :
        paradigms ? scalar_list(r, paradigms, "paradigms", "[gain_down_up, mine.yaml]")
                  : std::vector<std::string>{}) {
-    const bool is_path = given.find('/') != std::string::npos || given.ends_with(".yaml") ||
-                         given.ends_with(".yml");
+    const bool is_path =
+        given.find('/') != std::string::npos || given.ends_with(".yaml") || given.ends_with(".yml");
     std::string file = is_path ? given : (fs::path(pdir) / (given + ".yaml")).string();
     if (!fs::path(file).is_absolute())
       file = fs::absolute(fs::path(path).parent_path() / file).lexically_normal().string();
@@ -206,10 +205,10 @@ SweepSpec load_sweep_spec(const std::string& path, const std::string& scenarios_
       std::vector<std::string> sets = block_sets(p.blocks[i], base);
       sets.push_back("trials=");
       for (const auto& kv : sets)
-        block_keys.emplace(kv.substr(0, kv.find('=')),
-                           "paradigm '" + p.name + "' (" + file + ") block " +
-                               std::to_string(i + 1) + " (line " +
-                               std::to_string(p.blocks[i].line) + ")");
+        block_keys.emplace(kv.substr(0, kv.find('=')), "paradigm '" + p.name + "' (" + file +
+                                                           ") block " + std::to_string(i + 1) +
+                                                           " (line " +
+                                                           std::to_string(p.blocks[i].line) + ")");
     }
     check_scenarios.push_back(p.scenario);
     spec.paradigms.push_back(file);
@@ -482,10 +481,9 @@ SweepManifest read_manifest(const std::string& sweep_dir) {
     const std::vector<std::string> f = split(line, '\t');
     SweepRun run;
     const std::string& seed = f.size() == header.size() ? f[first_key - 1] : line;
-    bool ok = f.size() == header.size() && f[0] == std::to_string(m.runs.size()) &&
-              !seed.empty() && seed.find_first_not_of("0123456789") == std::string::npos &&
-              seed.size() <= 20 && !f.back().empty() && f.back().find('/') == std::string::npos &&
-              f.back() != "..";
+    bool ok = f.size() == header.size() && f[0] == std::to_string(m.runs.size()) && !seed.empty() &&
+              seed.find_first_not_of("0123456789") == std::string::npos && seed.size() <= 20 &&
+              !f.back().empty() && f.back().find('/') == std::string::npos && f.back() != "..";
     if (ok) {
       run.index = static_cast<int>(m.runs.size());
       run.scenario = f[1];
@@ -683,8 +681,9 @@ std::string sweep_csv(const std::string& sweep_dir, int* complete_runs) {
       // A paradigm line: its base scenario and name; its measures are per block
       // (sweep_paradigms.csv).
       scenario = fs::path(run.scenario).stem().string();
-      const std::string name = state == SweepRunState::kDone ? read_paradigm_record(dir).name
-                                                              : fs::path(run.paradigm).stem().string();
+      const std::string name = state == SweepRunState::kDone
+                                   ? read_paradigm_record(dir).name
+                                   : fs::path(run.paradigm).stem().string();
       complete += state == SweepRunState::kDone;
       os << run.index << ',' << scenario << ',' << name << ',' << sweep_run_state_name(state) << ','
          << run.seed;
@@ -760,7 +759,8 @@ SweepTable parse_sweep_csv(const std::string& text, const std::string& path,
       known = known || row.status == sweep_run_state_name(s);
     if (!known) throw bad("status '" + row.status + "' is not done, running, failed or pending");
     row.seed = run.seed;
-    row.swept.assign(f.begin() + 4 + static_cast<std::ptrdiff_t>(p), f.begin() + static_cast<std::ptrdiff_t>(first_metric));
+    row.swept.assign(f.begin() + 4 + static_cast<std::ptrdiff_t>(p),
+                     f.begin() + static_cast<std::ptrdiff_t>(first_metric));
     for (int k = 0; k < kSweepCsvMetricCount; ++k) {
       const std::string& v = f[first_metric + static_cast<std::size_t>(k)];
       row.metrics[k] = NAN;

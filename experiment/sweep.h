@@ -131,7 +131,7 @@ struct SweepRow {
   int index = 0;
   std::string scenario;
   std::string paradigm;  // the paradigm's name on a paradigm line (its metrics are empty)
-  std::string status;  // sweep_run_state_name: done, running, failed, pending
+  std::string status;    // sweep_run_state_name: done, running, failed, pending
   std::uint64_t seed = 0;
   std::vector<std::string> swept;             // the swept values, in the order of SweepTable::keys
   double metrics[kSweepCsvMetricCount] = {};  // kSweepCsvMetrics; NaN where the field is empty
@@ -168,9 +168,8 @@ int write_sweep_csv(const std::string& sweep_dir);
 // sweep_paradigms.csv's columns: these, the swept keys, then kSweepParadigmBlockColumns.
 inline constexpr const char* kSweepParadigmFirst[] = {"index", "paradigm", "seed"};
 inline constexpr const char* kSweepParadigmBlockColumns[] = {
-    "block",     "block_name",     "trials",
-    "visual_gain", "gain_last",    "mae_last_deg_s",
-    "trials_to_criterion", "criterion", "run_dir"};
+    "block",          "block_name",          "trials",    "visual_gain", "gain_last",
+    "mae_last_deg_s", "trials_to_criterion", "criterion", "run_dir"};
 // sweep_paradigms.csv's text: a row per block of every complete paradigm line, in manifest
 // order: its index, paradigm name, seed, swept values, then the block's number (1-based), name,
 // trials, visual_gain, gain and MAE of its last trial (the block's summary.json),

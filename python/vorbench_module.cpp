@@ -519,8 +519,7 @@ PYBIND11_MODULE(_core, m) {
         const ex::SweepManifest m = ex::read_manifest(sweep_dir);
         std::vector<std::string> states;
         for (const auto& run : m.runs)
-          states.emplace_back(
-              ex::sweep_run_state_name(ex::sweep_run_state(sweep_dir, run)));
+          states.emplace_back(ex::sweep_run_state_name(ex::sweep_run_state(sweep_dir, run)));
         return states;
       },
       py::arg("sweep_dir"), "each manifest line's state (done, running, failed, pending)");

@@ -208,23 +208,24 @@ def paradigm_figure(directory, keys, blocks, name):
 
 def markdown(keys, runs, name, blocks=()):
     g = groups(keys, runs)
-    lines = [f"# Sweep {name}", "",
-             f"{sum(r['status'] == 'done' for r in runs)} of {len(runs)} runs complete. Per scenario "
-             "and point, over the seeds done: mean +- std [min, max]; pass: the fraction of seeds "
-             "meeting the science acceptance (last gain 0.9-1.1, last phase 180 +- 10 deg, MAE "
-             "ratio <= 0.10, CF >= 5 Hz first and <= 3 Hz last).", ""]
-    cols = ["scenario"] + keys + ["seeds", "MAE ratio", "gain last", "phase last (deg)",
-                                  "CF last (Hz)", "pass"]
-    lines.append("| " + " | ".join(cols) + " |")
-    lines.append("|" + "---|" * len(cols))
-    for (scenario, point), members in g.items():
-        cells = [scenario] + list(point) + [str(len(members))]
-        for m in ("mae_ratio", "gain_last", "phase_last_deg", "cf_last_hz"):
-            s = stats([r[m] for r in members])
-            cells.append("n/a" if s is None else
-                         f"{s[0]:.3g} +- {s[1]:.2g} [{s[2]:.3g}, {s[3]:.3g}]")
-        cells.append(f"{sum(passes(r) for r in members) / len(members):.2f}")
-        lines.append("| " + " | ".join(cells) + " |")
+    lines = [f"# Sweep {name}", "", f"{sum(r['status'] == 'done' for r in runs)} of {len(runs)} "
+             "runs complete."]
+    if any(not r["paradigm"] for r in runs):  # the scenarios' runs (not a paradigms-only SPEC)
+        lines[-1] += (" Per scenario and point, over the seeds done: mean +- std [min, max]; "
+                      "pass: the fraction of seeds meeting the science acceptance (last gain "
+                      "0.9-1.1, last phase 180 +- 10 deg, MAE ratio <= 0.10, CF >= 5 Hz first and "
+                      "<= 3 Hz last).")
+        lines.append("")
+        cols = ["scenario"] + keys + ["seeds", "MAE ratio", "gain last", "phase last (deg)",
+                                      "CF last (Hz)", "pass"]
+        lines.append("| " + " | ".join(cols) + " |")
+        lines.append("|" + "---|" * len(cols))
+        for (scenario, point), members in g.items():
+            cells = [scenario] + list(point) + [str(len(members))]
+            for m in ("mae_ratio", "gain_last", "phase_last_deg", "cf_last_hz"):
+                cells.append(cell(stats([r[m] for r in members])))
+            cells.append(f"{sum(passes(r) for r in members) / len(members):.2f}")
+            lines.append("| " + " | ".join(cells) + " |")
     lines += paradigm_markdown(keys, blocks)
     rest = [r for r in runs if r["status"] != "done"]
     lines += ["", f"## Not complete ({len(rest)})", ""]

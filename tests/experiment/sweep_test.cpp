@@ -9,10 +9,10 @@
 #include "experiment/sweep.h"
 
 #include <gtest/gtest.h>
-#include <yaml-cpp/yaml.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <chrono>
@@ -354,8 +354,9 @@ TEST_F(SweepTest, ExpandsAParadigmSpecIntoNamedHashedLines) {
   for (std::size_t i = 0; i < runs.size(); ++i)
     EXPECT_NE(changed[i].config_hash, runs[i].config_hash) << i;
   rewrite(dir("tiny.yaml"), kTinyParadigm);
-  EXPECT_EQ(expand_sweep(load_sweep_spec(dir("spec.yaml"), scenarios()), scenarios())[1].config_hash,
-            runs[1].config_hash);
+  EXPECT_EQ(
+      expand_sweep(load_sweep_spec(dir("spec.yaml"), scenarios()), scenarios())[1].config_hash,
+      runs[1].config_hash);
 
   // Scenarios and paradigms together; a paradigm by name (paradigms/NAME.yaml).
   rewrite(dir("both.yaml"), "scenarios: [h30]\nparadigms: [train_down_up]\nseeds: [3]\n");
@@ -365,8 +366,9 @@ TEST_F(SweepTest, ExpandsAParadigmSpecIntoNamedHashedLines) {
   EXPECT_EQ(lines[0].dir, "0000_h30_seed3");
   EXPECT_EQ(lines[0].paradigm, "");
   EXPECT_EQ(lines[1].dir, "0001_train_down_up_seed3");
-  EXPECT_EQ(lines[1].paradigm,
-            (fs::path(VORBENCH_SOURCE_DIR) / "paradigms/train_down_up.yaml").lexically_normal().string());
+  EXPECT_EQ(
+      lines[1].paradigm,
+      (fs::path(VORBENCH_SOURCE_DIR) / "paradigms/train_down_up.yaml").lexically_normal().string());
   fs::create_directories(dir("sweep"));
   const SweepManifest m = prepare_sweep(both, scenarios(), dir("sweep"));
   EXPECT_TRUE(m.paradigms);
@@ -408,8 +410,7 @@ TEST_F(SweepTest, AParadigmSweepRunsResumesAndReportsEveryBlock) {
       const std::string config = slurp(line(i) + block);
       EXPECT_NE(config.find("\nseed: " + std::to_string(1 + i % 2) + "\n"), std::string::npos)
           << line(i) << block;
-      EXPECT_NE(config.find(i < 2 ? "teaching_w_nS: 0.1" : "teaching_w_nS: 0.2"),
-                std::string::npos)
+      EXPECT_NE(config.find(i < 2 ? "teaching_w_nS: 0.1" : "teaching_w_nS: 0.2"), std::string::npos)
           << line(i) << block;
     }
   EXPECT_NE(slurp(line(0) + "/01_train/trials.csv"), slurp(line(1) + "/01_train/trials.csv"));
@@ -433,11 +434,10 @@ TEST_F(SweepTest, AParadigmSweepRunsResumesAndReportsEveryBlock) {
   // sweep_paradigms.csv: a row per block, against each block's own summary.json and trials.csv.
   const auto rows = csv(slurp(out + "/sweep_paradigms.csv"));
   ASSERT_EQ(rows.size(), 9u);
-  EXPECT_EQ(rows[0], (std::vector<std::string>{"index", "paradigm", "seed",
-                                                "calibration.teaching_w_nS", "block", "block_name",
-                                                "trials", "visual_gain", "gain_last",
-                                                "mae_last_deg_s", "trials_to_criterion",
-                                                "criterion", "run_dir"}));
+  EXPECT_EQ(rows[0], (std::vector<std::string>{
+                         "index", "paradigm", "seed", "calibration.teaching_w_nS", "block",
+                         "block_name", "trials", "visual_gain", "gain_last", "mae_last_deg_s",
+                         "trials_to_criterion", "criterion", "run_dir"}));
   double gain_sum = 0;  // block 2 at 0.1, over the two seeds
   for (std::size_t r = 1; r < rows.size(); ++r) {
     const auto& row = rows[r];
@@ -452,7 +452,7 @@ TEST_F(SweepTest, AParadigmSweepRunsResumesAndReportsEveryBlock) {
     EXPECT_EQ(row[7], r % 2 ? "1" : "0.5");
     EXPECT_EQ(row[12], m.runs[static_cast<std::size_t>(i)].dir + "/" + block);
     const YAML::Node summary = YAML::LoadFile(line(i) + "/" + block + "/summary.json");
-    EXPECT_EQ(summary["status"].as<std::string>(), "complete");
+    EXPECT_FALSE(summary["error"].IsDefined() || summary["status"].IsDefined());  // complete
     EXPECT_NEAR(std::stod(row[8]), summary["last"]["gain"].as<double>(), 1e-8);
     EXPECT_NEAR(std::stod(row[9]), summary["last"]["mae_deg_s"].as<double>(),
                 1e-8 * summary["last"]["mae_deg_s"].as<double>());
@@ -492,8 +492,7 @@ TEST_F(SweepTest, AParadigmSweepRunsResumesAndReportsEveryBlock) {
   const auto mtime0 = fs::last_write_time(line(0) + "/paradigm.json");
   ASSERT_EQ(vorbench("sweep " + dir("spec.yaml") + " --out " + out + " --jobs 2"), 0)
       << slurp(dir("log.txt"));
-  EXPECT_NE(slurp(dir("log.txt")).find("4 runs, 4 complete (skipped), 0 to run"),
-            std::string::npos)
+  EXPECT_NE(slurp(dir("log.txt")).find("4 runs, 4 complete (skipped), 0 to run"), std::string::npos)
       << slurp(dir("log.txt"));
   EXPECT_EQ(slurp(out + "/sweep.csv"), csv1);
   EXPECT_EQ(slurp(out + "/sweep_paradigms.csv"), blocks1);
@@ -515,13 +514,12 @@ TEST_F(SweepTest, AParadigmSweepRunsResumesAndReportsEveryBlock) {
   EXPECT_NE(slurp(out + "/sweep.md").find("## Not complete (3)"), std::string::npos);
 
   // A paradigm that fails (its first block's folder holds a file that is no run's) fails alone.
+  fs::create_directories(line(3) + "/01_train");
   rewrite(line(3) + "/01_train/notes.txt", "mine\n");
   EXPECT_EQ(vorbench("sweep " + dir("spec.yaml") + " --out " + out + " --jobs 2"), 1);
-  EXPECT_NE(slurp(dir("log.txt")).find("4 runs, 1 complete (skipped), 3 to run"),
-            std::string::npos)
+  EXPECT_NE(slurp(dir("log.txt")).find("4 runs, 1 complete (skipped), 3 to run"), std::string::npos)
       << slurp(dir("log.txt"));
-  EXPECT_NE(slurp(dir("log.txt")).find("run 3 (" + m.runs[3].dir + ") failed"),
-            std::string::npos)
+  EXPECT_NE(slurp(dir("log.txt")).find("run 3 (" + m.runs[3].dir + ") failed"), std::string::npos)
       << slurp(dir("log.txt"));
   EXPECT_NE(slurp(out + "/logs/0003.log").find("notes.txt"), std::string::npos)
       << slurp(out + "/logs/0003.log");
@@ -533,8 +531,7 @@ TEST_F(SweepTest, AParadigmSweepRunsResumesAndReportsEveryBlock) {
   fs::remove(line(3) + "/01_train/notes.txt");
   ASSERT_EQ(vorbench("sweep " + dir("spec.yaml") + " --out " + out + " --jobs 2"), 0)
       << slurp(dir("log.txt"));
-  EXPECT_NE(slurp(dir("log.txt")).find("4 runs, 3 complete (skipped), 1 to run"),
-            std::string::npos)
+  EXPECT_NE(slurp(dir("log.txt")).find("4 runs, 3 complete (skipped), 1 to run"), std::string::npos)
       << slurp(dir("log.txt"));
   EXPECT_EQ(slurp(line(2) + "/02_down/trials.csv"), trials2);  // same seed, same bytes
   EXPECT_EQ(slurp(line(3) + "/01_train/trials.csv"), trials3);
