@@ -12,6 +12,18 @@
 
 namespace vorbench {
 
+// a * b + c as the compiler builds it from that expression: GCC contracts a product and a sum
+// into one fused multiply-add (-ffp-contract=fast, its default) where the target has FMA. A loop
+// that computes a * b once outside its body (a loop invariant) is no longer contracted; this
+// keeps such a rewritten loop bitwise equal to the one that computed it inside.
+[[gnu::always_inline]] inline double mul_add(double a, double b, double c) {
+#if defined(__FMA__)
+  return __builtin_fma(a, b, c);
+#else
+  return a * b + c;
+#endif
+}
+
 [[gnu::always_inline]] inline double exp_fast(double x) {
   // x = k ln2 + r with k an integer and |r| <= ln2 / 2. Adding 1.5 * 2^52 rounds x*log2(e) to an
   // integer that then sits in the low mantissa bits (valid for |k| < 2^51).

@@ -221,19 +221,35 @@ void Network::step() {
 
   if (switches.propagation) {
     busy_wait_us(injected_load.propagation_us);
-    // GC -> PC: transmission with the weights before this spike's LTP.
+    // GC -> PC: transmission with the weights before this spike's LTP. PC by PC over its own
+    // weight row (the weights are stored per PC; a state's GCs are adjacent in it: a few cache
+    // lines per PC instead of one line per PC and GC), the GCs in spike order, so that each PC's
+    // conductance sums the same terms in the same order as GC by GC.
     const int n_pc = pc_->size();
     std::vector<double>& pc_g_ampa = *pc_->conductances(SynapseKind::kAmpa);
-    for (int j : gc_now_) {
-      for (int i = 0; i < n_pc; ++i) pc_g_ampa[i] += pf_gain_per_pc_[i] * pfpc_.weight(j, i);
+    if (!gc_now_.empty()) {
+      const int* js = gc_now_.data();
+      const int n_js = static_cast<int>(gc_now_.size());
+      for (int i = 0; i < n_pc; ++i) {
+        const double* w = pfpc_.pc_weights(i);
+        const double gain = pf_gain_per_pc_[i];
+        double g = pc_g_ampa[i];
+        for (int q = 0; q < n_js; ++q) g += gain * w[js[q]];
+        pc_g_ampa[i] = g;
+      }
     }
-    // MF -> VN (the efficacy / network.scale: x * 1.0 is exact, so scale 1 adds the weights).
+    // MF -> VN (the efficacy / network.scale: x * 1.0 is exact, so scale 1 adds the weights):
+    // VN by VN over its row of MF weights, the fibres in spike order (as above).
     const int n_vn = vn_.size();
-    for (int j : mf_now_) {
-      const double* w = mfvn_.mf_weights(j);
-      const int stride = mfvn_.n_mf();
-      for (int i = 0; i < n_vn; ++i)
-        vn_.g_ampa_nS[i] += mfvn_gain_ * w[static_cast<size_t>(i) * stride];
+    if (!mf_now_.empty()) {
+      const int* js = mf_now_.data();
+      const int n_js = static_cast<int>(mf_now_.size());
+      for (int i = 0; i < n_vn; ++i) {
+        const double* w = mfvn_.vn_weights(i);
+        double g = vn_.g_ampa_nS[i];
+        for (int q = 0; q < n_js; ++q) g += mfvn_gain_ * w[js[q]];
+        vn_.g_ampa_nS[i] = g;
+      }
     }
     // Teaching input -> IO.
     for (int i : teach_now_) io_.g_ampa_nS[i] += params_.calibration.teaching_w_nS;

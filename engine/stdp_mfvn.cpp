@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "common/param_registry.h"
+#include "engine/fast_math.h"
 #include "engine/membrane.h"
 
 namespace vorbench {
@@ -73,29 +74,35 @@ std::vector<double> MfVnPlasticity::weights() const {
 }
 
 void MfVnPlasticity::on_mf_spikes(const std::vector<int>& mfs, bool learn) {
-  for (int j : mfs) {
-    if (learn) {
-      double* w = &w_[static_cast<size_t>(j)];
-      const double a = params_.alpha_nS, b = params_.beta_nS;
-      const double lo = params_.w_min_nS, hi = params_.w_max_nS;
-      for (int i = 0; i < n_vn_; ++i) {
-        double& wi = w[static_cast<size_t>(i) * n_mf_];
-        wi = std::clamp(wi + b + a * pc_trace_.value(i), lo, hi);
-      }
+  if (learn && !mfs.empty()) {
+    // VN by VN over its weight row (the spiking fibres, tuned to nearby velocities, are close
+    // in it), the fibres in spike order: each weight gets the same update as fibre by fibre.
+    const double a = params_.alpha_nS, b = params_.beta_nS;
+    const double lo = params_.w_min_nS, hi = params_.w_max_nS;
+    const int* js = mfs.data();
+    const int n_js = static_cast<int>(mfs.size());
+    for (int i = 0; i < n_vn_; ++i) {
+      double* w = &w_[static_cast<size_t>(i) * n_mf_];
+      const double trace = pc_trace_.value(i);
+      for (int q = 0; q < n_js; ++q) w[js[q]] = std::clamp(mul_add(a, trace, w[js[q]] + b), lo, hi);
     }
-    mf_trace_.add_spike(j);
   }
+  for (int j : mfs) mf_trace_.add_spike(j);
 }
 
 void MfVnPlasticity::on_pc_spikes(const std::vector<int>& pcs, bool learn) {
-  for (int i : pcs) {
-    if (learn) {
-      const double a = params_.alpha_nS, lo = params_.w_min_nS;
-      double* w = &w_[static_cast<size_t>(i) * n_mf_];
-      for (int j = 0; j < n_mf_; ++j) w[j] = std::max(lo, w[j] + a * mf_trace_.value(j));
+  if (learn && !pcs.empty()) {
+    // The MF traces once per step (they do not change within it), then one row per PC spike.
+    scratch_.resize(n_mf_);
+    double* __restrict tr = scratch_.data();
+    for (int j = 0; j < n_mf_; ++j) tr[j] = mf_trace_.value(j);
+    const double a = params_.alpha_nS, lo = params_.w_min_nS;
+    for (int i : pcs) {
+      double* __restrict w = &w_[static_cast<size_t>(i) * n_mf_];
+      for (int j = 0; j < n_mf_; ++j) w[j] = std::max(lo, w[j] + a * tr[j]);
     }
-    pc_trace_.add_spike(i);
   }
+  for (int i : pcs) pc_trace_.add_spike(i);
 }
 
 void MfVnPlasticity::advance(double dt_ms) {

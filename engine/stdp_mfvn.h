@@ -62,6 +62,8 @@ class MfVnPlasticity {
   double weight(int mf, int vn) const { return w_[static_cast<size_t>(vn) * n_mf_ + mf]; }
   // Fibre mf's weights onto every VN, in VN order (stride: n_mf()).
   const double* mf_weights(int mf) const { return &w_[static_cast<size_t>(mf)]; }
+  // VN vn's weights from every fibre, in MF order (contiguous).
+  const double* vn_weights(int vn) const { return &w_[static_cast<size_t>(vn) * n_mf_]; }
   void set_weight(int mf, int vn, double w_nS);
 
   // Spikes of one instant must be given MF first, then PC; time advances with advance().
@@ -83,6 +85,7 @@ class MfVnPlasticity {
   // MF spikes ~5 to 1 (18 kHz against 3.3 kHz in the bench).
   std::vector<double> w_;
   MfVnTraces mf_trace_, pc_trace_;
+  std::vector<double> scratch_;  // the MF traces of one step (on_pc_spikes)
 };
 
 }  // namespace vorbench

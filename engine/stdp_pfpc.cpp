@@ -91,13 +91,18 @@ void PfPcPlasticity::on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool
     add_re[m] = g.real();
     add_im[m] = g.imag();
   }
-  for (int j : pfs) {
-    if (learn) {
-      for (int i = 0; i < n_pc_; ++i) {
-        double& w = w_[static_cast<size_t>(i) * n_pf_ + j];
-        w = std::min(params_.w_max_nS, w + params_.beta_nS);
-      }
+  if (learn) {
+    // PC by PC over its weight row (the spiking PFs of a GC state are adjacent in it); each
+    // weight gets the same update as PF by PF.
+    const double hi = params_.w_max_nS, b = params_.beta_nS;
+    const int* js = pfs.data();
+    const int n_js = static_cast<int>(pfs.size());
+    for (int i = 0; i < n_pc_; ++i) {
+      double* w = &w_[static_cast<size_t>(i) * n_pf_];
+      for (int q = 0; q < n_js; ++q) w[js[q]] = std::min(hi, w[js[q]] + b);
     }
+  }
+  for (int j : pfs) {
     for (int m = 0; m < kModes; ++m) {
       trace_re_[static_cast<size_t>(m) * n_pf_ + j] += add_re[m];
       trace_im_[static_cast<size_t>(m) * n_pf_ + j] += add_im[m];
@@ -107,14 +112,22 @@ void PfPcPlasticity::on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool
 
 void PfPcPlasticity::trace_vector(double t_ms, std::vector<double>* out) const {
   const double dt = t_ms - frame_t_ms_;
-  std::fill(out->begin(), out->end(), 0.0);
-  double* o = out->data();
+  double qr[kModes], qi[kModes];
+  const double* re[kModes];
+  const double* im[kModes];
   for (int m = 0; m < kModes; ++m) {
     const std::complex<double> q = coeff_[m] * std::exp(rate_[m] * dt);
-    const double qr = q.real(), qi = q.imag();
-    const double* re = &trace_re_[static_cast<size_t>(m) * n_pf_];
-    const double* im = &trace_im_[static_cast<size_t>(m) * n_pf_];
-    for (int j = 0; j < n_pf_; ++j) o[j] += qr * re[j] - qi * im[j];
+    qr[m] = q.real();
+    qi[m] = q.imag();
+    re[m] = &trace_re_[static_cast<size_t>(m) * n_pf_];
+    im[m] = &trace_im_[static_cast<size_t>(m) * n_pf_];
+  }
+  // All modes in one pass over the PFs (the sum per PF in mode order from 0, as mode by mode).
+  double* __restrict o = out->data();
+  for (int j = 0; j < n_pf_; ++j) {
+    double sum = 0.0;
+    for (int m = 0; m < kModes; ++m) sum += qr[m] * re[m][j] - qi[m] * im[m][j];
+    o[j] = sum;
   }
 }
 
