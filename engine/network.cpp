@@ -221,36 +221,17 @@ void Network::step() {
 
   if (switches.propagation) {
     busy_wait_us(injected_load.propagation_us);
-    // GC -> PC: transmission with the weights before this spike's LTP. PC by PC over its own
-    // weight row (the weights are stored per PC; a state's GCs are adjacent in it: a few cache
-    // lines per PC instead of one line per PC and GC), the GCs in spike order, so that each PC's
-    // conductance sums the same terms in the same order as GC by GC.
-    const int n_pc = pc_->size();
+    // GC -> PC and MF -> VN, with the LTP of these spikes in the same pass over each PC's (VN's)
+    // weight row when it is on (deliver_pf_spikes, deliver_mf_spikes): each weight is read for
+    // transmission before its update, as before this spike's LTP. At x8 the PF-PC weights leave
+    // the caches, and one pass instead of two halves their traffic.
+    const bool learn_pfpc = learn && params_.pfpc_plasticity;
+    const bool learn_mfvn = learn && params_.mfvn_plasticity;
     std::vector<double>& pc_g_ampa = *pc_->conductances(SynapseKind::kAmpa);
-    if (!gc_now_.empty()) {
-      const int* js = gc_now_.data();
-      const int n_js = static_cast<int>(gc_now_.size());
-      for (int i = 0; i < n_pc; ++i) {
-        const double* w = pfpc_.pc_weights(i);
-        const double gain = pf_gain_per_pc_[i];
-        double g = pc_g_ampa[i];
-        for (int q = 0; q < n_js; ++q) g += gain * w[js[q]];
-        pc_g_ampa[i] = g;
-      }
-    }
-    // MF -> VN (the efficacy / network.scale: x * 1.0 is exact, so scale 1 adds the weights):
-    // VN by VN over its row of MF weights, the fibres in spike order (as above).
-    const int n_vn = vn_.size();
-    if (!mf_now_.empty()) {
-      const int* js = mf_now_.data();
-      const int n_js = static_cast<int>(mf_now_.size());
-      for (int i = 0; i < n_vn; ++i) {
-        const double* w = mfvn_.vn_weights(i);
-        double g = vn_.g_ampa_nS[i];
-        for (int q = 0; q < n_js; ++q) g += mfvn_gain_ * w[js[q]];
-        vn_.g_ampa_nS[i] = g;
-      }
-    }
+    pfpc_.deliver_pf_spikes(gc_now_, pf_gain_per_pc_.data(), pc_g_ampa.data(),
+                            learn_pfpc && gc_plastic_);
+    // The MF efficacy / network.scale: x * 1.0 is exact, so scale 1 adds the weights.
+    mfvn_.deliver_mf_spikes(mf_now_, mfvn_gain_, vn_.g_ampa_nS.data(), learn_mfvn);
     // Teaching input -> IO.
     for (int i : teach_now_) io_.g_ampa_nS[i] += params_.calibration.teaching_w_nS;
     // Climbing fibres: IO i -> PC i and VN i.
@@ -263,16 +244,13 @@ void Network::step() {
     for (int i : pc_spikes_) vn_.g_gaba_nS[i] += params_.pc_vn_w_nS;
     if (profile) times_.propagation_ns += elapsed_ns(mark);
 
-    // Plasticity sees the spikes as delivered.
+    // Plasticity sees the spikes as delivered (their LTP is done: the traces only).
     if (learn) busy_wait_us(injected_load.learning_us);
-    const bool learn_pfpc = learn && params_.pfpc_plasticity;
     static const std::vector<int> kNoPlasticSpikes;
-    if (!gc_now_.empty())
-      pfpc_.on_pf_spikes(t, gc_plastic_ ? gc_now_ : kNoPlasticSpikes, learn_pfpc);
+    if (!gc_now_.empty()) pfpc_.on_pf_spikes(t, gc_plastic_ ? gc_now_ : kNoPlasticSpikes, false);
     if (learn_pfpc) pfpc_.on_cf_spikes(t, io_spikes_);
     if (profile) times_.pfpc_ns += elapsed_ns(mark);
-    const bool learn_mfvn = learn && params_.mfvn_plasticity;
-    mfvn_.on_mf_spikes(mf_now_, learn_mfvn);
+    mfvn_.on_mf_spikes(mf_now_, false);
     mfvn_.on_pc_spikes(pc_spikes_, learn_mfvn);
     if (profile) times_.mfvn_ns += elapsed_ns(mark);
   }

@@ -73,6 +73,30 @@ std::vector<double> MfVnPlasticity::weights() const {
   return rows;
 }
 
+void MfVnPlasticity::deliver_mf_spikes(const std::vector<int>& mfs, double gain, double* g_ampa,
+                                       bool learn) {
+  if (mfs.empty()) return;
+  const double a = params_.alpha_nS, b = params_.beta_nS;
+  const double lo = params_.w_min_nS, hi = params_.w_max_nS;
+  const int* js = mfs.data();
+  const int n_js = static_cast<int>(mfs.size());
+  for (int i = 0; i < n_vn_; ++i) {
+    double* w = &w_[static_cast<size_t>(i) * n_mf_];
+    double g = g_ampa[i];
+    if (learn) {
+      const double trace = pc_trace_.value(i);
+      for (int q = 0; q < n_js; ++q) {
+        const double wq = w[js[q]];
+        g += gain * wq;
+        w[js[q]] = std::clamp(mul_add(a, trace, wq + b), lo, hi);
+      }
+    } else {
+      for (int q = 0; q < n_js; ++q) g += gain * w[js[q]];
+    }
+    g_ampa[i] = g;
+  }
+}
+
 void MfVnPlasticity::on_mf_spikes(const std::vector<int>& mfs, bool learn) {
   if (learn && !mfs.empty()) {
     // VN by VN over its weight row (the spiking fibres, tuned to nearby velocities, are close

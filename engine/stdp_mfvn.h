@@ -66,6 +66,10 @@ class MfVnPlasticity {
   const double* vn_weights(int vn) const { return &w_[static_cast<size_t>(vn) * n_mf_]; }
   void set_weight(int mf, int vn, double w_nS);
 
+  // Transmission of MF spikes to every VN, g_ampa[i] += gain * w_ji (per VN the fibres in their
+  // order), VN by VN over its weight row; with `learn` also the MF-spike rule in the same pass,
+  // each weight read for transmission before its update (then on_mf_spikes without learn).
+  void deliver_mf_spikes(const std::vector<int>& mfs, double gain, double* g_ampa, bool learn);
   // Spikes of one instant must be given MF first, then PC; time advances with advance().
   void on_mf_spikes(const std::vector<int>& mfs, bool learn);
   void on_pc_spikes(const std::vector<int>& pcs, bool learn);

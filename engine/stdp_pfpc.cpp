@@ -79,6 +79,29 @@ void PfPcPlasticity::move_frame(double t_ms) {
   frame_t_ms_ = t_ms;
 }
 
+void PfPcPlasticity::deliver_pf_spikes(const std::vector<int>& pfs, const double* gain,
+                                       double* g_ampa, bool learn) {
+  if (pfs.empty()) return;
+  const double hi = params_.w_max_nS, b = params_.beta_nS;
+  const int* js = pfs.data();
+  const int n_js = static_cast<int>(pfs.size());
+  for (int i = 0; i < n_pc_; ++i) {
+    double* w = &w_[static_cast<size_t>(i) * n_pf_];
+    const double gi = gain[i];
+    double g = g_ampa[i];
+    if (learn) {
+      for (int q = 0; q < n_js; ++q) {
+        const double wq = w[js[q]];
+        g += gi * wq;
+        w[js[q]] = std::min(hi, wq + b);
+      }
+    } else {
+      for (int q = 0; q < n_js; ++q) g += gi * w[js[q]];
+    }
+    g_ampa[i] = g;
+  }
+}
+
 void PfPcPlasticity::on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool learn) {
   if (t_ms < trace_t_ms_) throw std::logic_error("PF-PC traces cannot go back in time");
   trace_t_ms_ = t_ms;

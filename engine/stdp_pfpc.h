@@ -54,6 +54,11 @@ class PfPcPlasticity {
   const double* pc_weights(int pc) const { return &w_[static_cast<size_t>(pc) * n_pf_]; }
   void set_weight(int pf, int pc, double w_nS);
 
+  // Transmission of PF spikes to every PC, g_ampa[i] += gain[i] * w_ij (per PC the spikes in
+  // their order), PC by PC over its weight row; with `learn` also the LTP of eq. (20) in the same
+  // pass, each weight read for transmission before its update (then on_pf_spikes without learn).
+  void deliver_pf_spikes(const std::vector<int>& pfs, const double* gain, double* g_ampa,
+                         bool learn);
   // PF spikes at t_ms (non-decreasing over calls): applies LTP to every PC when `learn`, then
   // adds the spikes to the traces.
   void on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool learn);
