@@ -221,20 +221,17 @@ void Network::step() {
 
   if (switches.propagation) {
     busy_wait_us(injected_load.propagation_us);
-    // GC -> PC: transmission with the weights before this spike's LTP.
-    const int n_pc = pc_->size();
+    // GC -> PC and MF -> VN, with the LTP of these spikes in the same pass over each PC's (VN's)
+    // weight row when it is on (deliver_pf_spikes, deliver_mf_spikes): each weight is read for
+    // transmission before its update, as before this spike's LTP. At x8 the PF-PC weights leave
+    // the caches, and one pass instead of two halves their traffic.
+    const bool learn_pfpc = learn && params_.pfpc_plasticity;
+    const bool learn_mfvn = learn && params_.mfvn_plasticity;
     std::vector<double>& pc_g_ampa = *pc_->conductances(SynapseKind::kAmpa);
-    for (int j : gc_now_) {
-      for (int i = 0; i < n_pc; ++i) pc_g_ampa[i] += pf_gain_per_pc_[i] * pfpc_.weight(j, i);
-    }
-    // MF -> VN (the efficacy / network.scale: x * 1.0 is exact, so scale 1 adds the weights).
-    const int n_vn = vn_.size();
-    for (int j : mf_now_) {
-      const double* w = mfvn_.mf_weights(j);
-      const int stride = mfvn_.n_mf();
-      for (int i = 0; i < n_vn; ++i)
-        vn_.g_ampa_nS[i] += mfvn_gain_ * w[static_cast<size_t>(i) * stride];
-    }
+    pfpc_.deliver_pf_spikes(t, gc_now_, pf_gain_per_pc_.data(), pc_g_ampa.data(),
+                            learn_pfpc && gc_plastic_);
+    // The MF efficacy / network.scale: x * 1.0 is exact, so scale 1 adds the weights.
+    mfvn_.deliver_mf_spikes(mf_now_, mfvn_gain_, vn_.g_ampa_nS.data(), learn_mfvn);
     // Teaching input -> IO.
     for (int i : teach_now_) io_.g_ampa_nS[i] += params_.calibration.teaching_w_nS;
     // Climbing fibres: IO i -> PC i and VN i.
@@ -247,17 +244,14 @@ void Network::step() {
     for (int i : pc_spikes_) vn_.g_gaba_nS[i] += params_.pc_vn_w_nS;
     if (profile) times_.propagation_ns += elapsed_ns(mark);
 
-    // Plasticity sees the spikes as delivered.
+    // Plasticity sees the spikes as delivered (their LTP is done: the traces only).
     if (learn) busy_wait_us(injected_load.learning_us);
-    const bool learn_pfpc = learn && params_.pfpc_plasticity;
     static const std::vector<int> kNoPlasticSpikes;
-    if (!gc_now_.empty())
-      pfpc_.on_pf_spikes(t, gc_plastic_ ? gc_now_ : kNoPlasticSpikes, learn_pfpc);
+    if (!gc_now_.empty()) pfpc_.on_pf_spikes(t, gc_plastic_ ? gc_now_ : kNoPlasticSpikes, false);
     // The balanced LTP's CF rates count the CF spikes also while learning is held off.
     if (params_.pfpc_plasticity) pfpc_.on_cf_spikes(t, io_spikes_, learn_pfpc);
     if (profile) times_.pfpc_ns += elapsed_ns(mark);
-    const bool learn_mfvn = learn && params_.mfvn_plasticity;
-    mfvn_.on_mf_spikes(mf_now_, learn_mfvn);
+    mfvn_.on_mf_spikes(mf_now_, false);
     mfvn_.on_pc_spikes(pc_spikes_, learn_mfvn);
     if (profile) times_.mfvn_ns += elapsed_ns(mark);
   }

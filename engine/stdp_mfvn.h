@@ -62,8 +62,14 @@ class MfVnPlasticity {
   double weight(int mf, int vn) const { return w_[static_cast<size_t>(vn) * n_mf_ + mf]; }
   // Fibre mf's weights onto every VN, in VN order (stride: n_mf()).
   const double* mf_weights(int mf) const { return &w_[static_cast<size_t>(mf)]; }
+  // VN vn's weights from every fibre, in MF order (contiguous).
+  const double* vn_weights(int vn) const { return &w_[static_cast<size_t>(vn) * n_mf_]; }
   void set_weight(int mf, int vn, double w_nS);
 
+  // Transmission of MF spikes to every VN, g_ampa[i] += gain * w_ji (per VN the fibres in their
+  // order), VN by VN over its weight row; with `learn` also the MF-spike rule in the same pass,
+  // each weight read for transmission before its update (then on_mf_spikes without learn).
+  void deliver_mf_spikes(const std::vector<int>& mfs, double gain, double* g_ampa, bool learn);
   // Spikes of one instant must be given MF first, then PC; time advances with advance().
   void on_mf_spikes(const std::vector<int>& mfs, bool learn);
   void on_pc_spikes(const std::vector<int>& pcs, bool learn);
@@ -83,6 +89,7 @@ class MfVnPlasticity {
   // MF spikes ~5 to 1 (18 kHz against 3.3 kHz in the bench).
   std::vector<double> w_;
   MfVnTraces mf_trace_, pc_trace_;
+  std::vector<double> scratch_;  // the MF traces of one step (on_pc_spikes)
 };
 
 }  // namespace vorbench

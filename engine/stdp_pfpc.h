@@ -73,6 +73,12 @@ class PfPcPlasticity {
   const double* pc_weights(int pc) const { return &w_[static_cast<size_t>(pc) * n_pf_]; }
   void set_weight(int pf, int pc, double w_nS);
 
+  // Transmission of PF spikes at t_ms to every PC, g_ampa[i] += gain[i] * w_ij (per PC the spikes
+  // in their order), PC by PC over its weight row; with `learn` also the LTP of eq. (20) (or the
+  // balanced LTP, ltp_nS) in the same pass, each weight read for transmission before its update
+  // (then on_pf_spikes without learn).
+  void deliver_pf_spikes(double t_ms, const std::vector<int>& pfs, const double* gain,
+                         double* g_ampa, bool learn);
   // PF spikes at t_ms (non-decreasing over calls): applies LTP to every PC when `learn`, then
   // adds the spikes to the traces.
   void on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool learn);
@@ -104,6 +110,8 @@ class PfPcPlasticity {
   void move_frame(double t_ms);
   void trace_vector(double t_ms, std::vector<double>* out) const;
   void decay_cf_rates(double t_ms);
+  // The LTP per PF spike of each PC at t_ms into ltp_scratch_ (beta for all under eq. 20).
+  void prepare_ltp(double t_ms);
   bool balanced() const { return params_.ltp_cf_window_s > 0; }
 
   PfPcRuleParams params_;
