@@ -251,9 +251,13 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
     const int states = config_.network.gc.states;
     const int state = sensed_.granular_state(states);
     const bool repeat = !sensed_history_.empty() && sensed_history_.back().gc_state == state;
-    sensed_history_.push_back({sensed_.velocity_deg_s() + config_.loop.afferent_lead_ms * 1e-3 *
-                                                              sensed_.acceleration_deg_s2(),
-                               state, sensed_.peak_velocity_estimate_deg_s(), repeat});
+    SensedSample sample;
+    sample.mf_deg_s = sensed_.velocity_deg_s() +
+                      config_.loop.afferent_lead_ms * 1e-3 * sensed_.acceleration_deg_s2();
+    sample.gc_state = state;
+    sample.peak_deg_s = sensed_.peak_velocity_estimate_deg_s();
+    sample.repeat = repeat;
+    sensed_history_.push_back(sample);
   }
   const double head = s.head_velocity_deg_s(motion_.plane);
   const double eye_v = s.eye_velocity_deg_s(motion_.plane);

@@ -171,12 +171,17 @@ class VorLoop {
   double decoder_alpha_;  // eq. (2) alpha for this scenario's amplitude (engine/calibration.h)
   // What the network receives from the sensed motion, one entry per robot step (the state at
   // the end of that step): the MF signal, the granular state and the peak estimate.
+  // Saved as raw bytes in state files (history_tail_field): no implicit padding, so that the
+  // same run saves the same bytes (the explicit fillers keep the layout of older files).
   struct SensedSample {
     double mf_deg_s = 0;
-    int gc_state = 0;
+    std::int32_t gc_state = 0;
+    std::int32_t unused0 = 0;
     double peak_deg_s = 0;
     bool repeat = false;  // the same granular state as the sample before
+    char unused1[7] = {};
   };
+  static_assert(sizeof(SensedSample) == 32, "the layout of the state files saved so far");
   SensedMotion sensed_;
   double last_gyro_sample_t_s_ = -1.0;  // HeadState::gyro_sample_t_s of the last new sample
   std::vector<SensedSample> sensed_history_;
