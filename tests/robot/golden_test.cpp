@@ -285,15 +285,24 @@ TEST(Golden, PortAdminExistsPingDisconnectAsYarpDoes) {
   const Contact state = find(served.ns, "/icub/head/state:o");
   // `yarp exists`: registered, and a connection to it is answered.
   { Connection probe = Connection::open(state.address(), "/exists", true, 2.0); }
-  // `yarp ping`: the text_ack carrier and `*`; the lines as YARP's (its port number aside).
-  {
+  // `yarp ping`: the text_ack carrier and `*`; the lines as YARP's (its port number aside). The
+  // probe's connection above ends asynchronously (its reader sees the close when it next runs,
+  // late on a loaded machine): until then `*` lists it, so the ping is repeated until it is gone.
+  for (int attempt = 0;; ++attempt) {
     Socket s = Socket::connect(state.address(), 2.0);
     s.write_all("CONNACK <ping>\r\n");
     EXPECT_EQ(line_of(s), "Welcome <ping>");
     s.write_all("*\r\n");
     std::vector<std::string> got;
     for (std::string l = line_of(s); l != "<ACK>"; l = line_of(s)) got.push_back(l);
-    ASSERT_EQ(got.size(), 3u);
+    if (got.size() != 3u && attempt < 100) {
+      s.write_all("q\r\n");
+      std::this_thread::sleep_for(20ms);
+      continue;
+    }
+    std::string listing;
+    for (const auto& l : got) listing += l + " | ";
+    ASSERT_EQ(got.size(), 3u) << listing;
     const std::string port = std::to_string(state.port);
     std::string yarp_this = golden[1];
     yarp_this.replace(yarp_this.find("10007"), 5, port);
@@ -301,6 +310,7 @@ TEST(Golden, PortAdminExistsPingDisconnectAsYarpDoes) {
     EXPECT_EQ(got[1], golden[2]);
     EXPECT_EQ(got[2], golden[3]);
     s.write_all("q\r\n");
+    break;
   }
   // A reader, connected as `yarp connect /icub/head/state:o /rdd` does.
   Sink sink(served.ns);
