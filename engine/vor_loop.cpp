@@ -48,6 +48,9 @@ void LoopParams::register_params(ParamRegistry& r) {
   r.add("loop.dark", &dark, "VOR adaptation paradigms",
         "no visual input: the olive receives no retinal slip (trace and MAE keep the slip the "
         "world would give)");
+  r.add("loop.match_slip_latency", &match_slip_latency, "choice, docs/results.md",
+        "the slip sensor's own latency (the optical flow's: one camera frame) is taken off the "
+        "teaching delay, so the IO receives the slip sensorimotor_delay_ms old");
   sensed.register_params(r, "loop.sensed.");
   quick_phase.register_params(r, "loop.quick_phase.");
   plant.register_params(r, "plant.");
@@ -127,6 +130,25 @@ VorLoop::VorLoop(const ExperimentConfig& config, const HeadMotion& motion, HeadB
   // cameras see the paradigm's world; the loop's encoder slip subtracts it either way.
   surround_moves_ = backend_.set_surround_velocity_ratio(1.0 - config.loop.visual_gain);
   backend_.start(motion_);
+}
+
+void VorLoop::set_slip_latency_ms(double latency_ms) {
+  if (!(latency_ms >= 0.0) || !std::isfinite(latency_ms))
+    throw std::invalid_argument("the slip sensor's latency must be >= 0 ms, not " +
+                                format_number(latency_ms));
+  if (net_step_ != 0 || robot_step_ != 0)
+    throw std::logic_error("set_slip_latency_ms: call it before the first trial");
+  slip_latency_ms_ = latency_ms;
+  if (!config_.loop.match_slip_latency) return;
+  const double delay_ms = config_.loop.sensorimotor_delay_ms - latency_ms;
+  if (delay_ms < config_.loop.step_ms)
+    throw std::invalid_argument(
+        "the slip sensor's latency (" + format_number(latency_ms) +
+        " ms) leaves less than one loop step of loop.sensorimotor_delay_ms (" +
+        format_number(config_.loop.sensorimotor_delay_ms) +
+        " ms): the IO would need the slip before it is measured. Fix: raise "
+        "loop.sensorimotor_delay_ms, a faster camera, or loop.match_slip_latency=false");
+  delay_steps_ = std::llround(delay_ms / config_.loop.step_ms);
 }
 
 SpikeCounts& VorLoop::counts_for_trial(int trial) {
@@ -268,7 +290,8 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
   if (config_.loop.visual_gain != 1.0) encoder_slip -= (1.0 - config_.loop.visual_gain) * head;
   const int trial = trial_of_step(k);
   double slip = slip_hook ? slip_hook(k, trial, s, encoder_slip) : encoder_slip;
-  if (config_.loop.dark) slip = 0.0;  // nothing seen, nothing taught
+  // Nothing seen (the dark, or a camera frame without usable flow), nothing taught.
+  if (config_.loop.dark || !std::isfinite(slip)) slip = 0.0;
   // Saccadic suppression: the slip of a quick phase does not teach.
   slip_history_.push_back(marked ? 0.0 : slip);
   if (trace) {

@@ -59,6 +59,9 @@ struct LoopParams {
   // that moves with the head). In the dark nothing is seen: the olive receives no slip.
   double visual_gain = 1.0;
   bool dark = false;
+  // The slip sensor's own latency (the optical flow's: one camera frame) is taken off the
+  // teaching delay, so the IO receives the slip sensorimotor_delay_ms old whatever measures it.
+  bool match_slip_latency = true;
   SensedMotionParams sensed;
   QuickPhaseParams quick_phase;
   VorPlantParams plant;
@@ -132,8 +135,18 @@ class VorLoop {
   // Called after every robot step (step index from the run's start, trial index, the state);
   // returns the retinal slip the error module uses, given the encoders' slip. Lets the caller
   // measure slip from the backend's cameras, and teach from it.
+  // A NaN return means the sensor saw nothing usable at this step: the olive is taught no slip.
   std::function<double(long long step, int trial, const HeadState& state, double encoder_slip)>
       slip_hook;
+  // How old the slip_hook's value already is when it returns it (the optical flow's: one camera
+  // frame period, measured by `vorbench flowcheck --sensor`; 0, the default, for the encoders).
+  // With loop.match_slip_latency the teaching delay is sensorimotor_delay_ms minus this. Call
+  // before the first trial. Throws std::invalid_argument when it is negative or leaves less
+  // than one loop step of delay.
+  void set_slip_latency_ms(double latency_ms);
+  double slip_latency_ms() const { return slip_latency_ms_; }
+  // The delay the loop itself adds to the slip before the IO reads it.
+  double teaching_delay_ms() const { return static_cast<double>(delay_steps_) * step_s_ * 1e3; }
 
  private:
   struct Command {
@@ -155,6 +168,7 @@ class VorLoop {
   double step_s_;
   long long steps_per_trial_;
   long long delay_steps_;
+  double slip_latency_ms_ = 0.0;
   long long net_step_ = 0, robot_step_ = 0;
   int trials_done_ = 0;
   std::deque<Command> commands_;      // computed, not yet applied

@@ -343,6 +343,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     vo.trials = sc.trials;
     vo.step_s = config.loop.step_ms * 1e-3;
     vision::RunVision vision(vo, *backend);
+    loop.set_slip_latency_ms(vision.slip_latency_ms());
 #else
     RunVision vision(o);
 #endif

@@ -10,8 +10,8 @@ namespace vorbench::vision {
 
 TrialSlipMeter::TrialSlipMeter(const SlipOptions& options) : estimator_(options) {}
 
-void TrialSlipMeter::start_trial() {
-  estimator_.reset();
+void TrialSlipMeter::start_trial(bool keep_stream) {
+  if (!keep_stream) estimator_.reset();
   sum_abs_deg_s_[0] = sum_abs_deg_s_[1] = 0.0;
   valid_ = invalid_ = 0;
 }

@@ -17,8 +17,9 @@ class TrialSlipMeter {
  public:
   explicit TrialSlipMeter(const SlipOptions& options = {});
 
-  // Forgets the previous trial's frames and totals.
-  void start_trial();
+  // Forgets the previous trial's totals, and its frames unless `keep_stream` (the first frame of
+  // the trial is then measured against the last of the previous one).
+  void start_trial(bool keep_stream = false);
   // The trial's next eye frame; returns the slip since the previous one (none for the first
   // frame of a trial). Errors as RetinalSlipEstimator::push.
   std::optional<SlipMeasurement> add(const CameraFrame& frame);

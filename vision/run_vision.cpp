@@ -51,14 +51,15 @@ double RunVision::on_step(long long k, int trial, const HeadState& st, double en
   if (!measured(trial) && !filmed(trial)) return encoder_slip;
   const long long frame =
       static_cast<long long>(std::floor((k + 1) * step_s_ * o_.camera_fps + 1e-9));
-  if (frame == last_frame_) return teach_from_flow_ && std::isfinite(held_) ? held_ : encoder_slip;
+  if (frame == last_frame_) return teach_from_flow_ ? held_ : encoder_slip;
   last_frame_ = frame;
   if (!backend_.capture(Camera::kLeftEye, &eye_))
     throw std::runtime_error("backend '" + backend_.name() +
                              "' has no eye camera: --flow-every, --video and --error-source "
                              "flow need --backend sim (or a robot with cameras)");
   const auto m = meter_.add(eye_);
-  if (m && m->valid()) held_ = m->slip_deg_s(plane_);
+  // Held until the next frame; a frame whose flow found nothing to track teaches nothing.
+  held_ = m && m->valid() ? m->slip_deg_s(plane_) : NAN;
   if (const int index = film_index(trial); index >= 0) {
     const bool has_scene = backend_.capture(Camera::kScene, &scene_);
     TrialView view;
@@ -71,7 +72,7 @@ double RunVision::on_step(long long k, int trial, const HeadState& st, double en
     if (frames_.size() < filmed_.size()) frames_.resize(filmed_.size());
     frames_[index].push_back({compose_trial_column(view), slip});
   }
-  return teach_from_flow_ && std::isfinite(held_) ? held_ : encoder_slip;
+  return teach_from_flow_ ? held_ : encoder_slip;
 }
 
 namespace {
@@ -133,8 +134,10 @@ void RunVision::finish_trial(int next) {
     filmed_mean_slip_[index] = meter_.mean_abs_slip_deg_s(plane_);
   }
   trial_ = next;
-  meter_.start_trial();
-  last_frame_ = -1;
+  // Teaching from the flow, the camera streams on across trials: every frame pair is measured,
+  // and the frames stay on one clock.
+  meter_.start_trial(/*keep_stream=*/teach_from_flow_);
+  if (!teach_from_flow_) last_frame_ = -1;
 }
 
 std::string write_batch_movie(const std::vector<std::pair<std::string, std::string>>& videos,

@@ -63,9 +63,15 @@ class RunVision {
   const std::vector<int>& filmed_trials() const { return filmed_; }  // 1-based
 
   // The loop's slip hook: the slip the IO is taught (the measured one with --error-source flow,
-  // held between camera frames), filming and measuring the trials asked for.
+  // held between camera frames; NaN before the first measurement and for a frame whose flow
+  // found nothing to track), filming and measuring the trials asked for.
   double on_step(long long k, int trial, const HeadState& st, double encoder_slip);
   void finish() { finish_trial(-1); }
+  // How old the slip on_step returns is when it returns it, when it teaches: the flow of frame
+  // n is the mean slip between frames n-1 and n (half a period old at frame n), held for one
+  // period (half a period more on average): one frame period in all, as `vorbench flowcheck
+  // --sensor` measures (docs/results.md). 0 when the encoders teach.
+  double slip_latency_ms() const { return teach_from_flow_ ? 1e3 / o_.camera_fps : 0.0; }
   const std::vector<double>& slips() const { return slips_; }
 
   // video.mp4: the filmed trials one after another, each frame the trial's column

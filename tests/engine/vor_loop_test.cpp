@@ -296,5 +296,96 @@ TEST(VisualSurround, AStateContinuesWithAMotionOfAnotherPeriod) {
   std::remove(path.c_str());
 }
 
+// A slip sensor that reports the encoders' slip `latency_steps` loop steps late (as the optical
+// flow does, one frame late), or nothing (NaN) on the steps `blind` picks.
+struct LateSensor {
+  long long latency_steps = 0;
+  std::vector<double> seen;
+  bool (*blind)(long long) = nullptr;
+  double operator()(long long k, double encoder_slip) {
+    seen.push_back(encoder_slip);
+    if (blind && blind(k)) return NAN;
+    const long long j = static_cast<long long>(seen.size()) - 1 - latency_steps;
+    return j >= 0 ? seen[j] : 0.0;
+  }
+};
+
+// Runs two trials of h90 with a sensor `latency_steps` late, the loop told its latency; returns
+// the second trial's trace and the sensor's record of the true slip (the whole run).
+TrialTrace late_sensor_trace(const ExperimentConfig& config, LateSensor* sensor, double* full_scale,
+                             double* teaching_delay_ms) {
+  KinematicBackend head;
+  VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 90.0, 1.0), head, 5, false, 2);
+  loop.slip_hook = [sensor](long long k, int, const HeadState&, double slip) {
+    return (*sensor)(k, slip);
+  };
+  loop.set_slip_latency_ms(static_cast<double>(sensor->latency_steps) * config.loop.step_ms);
+  *full_scale = loop.error_full_scale_deg_s();
+  *teaching_delay_ms = loop.teaching_delay_ms();
+  TrialTrace t;
+  loop.run_trial(&t);
+  loop.run_trial(&t);
+  return t;
+}
+
+TEST(SlipSensor, TheLoopTakesTheSensorsLatencyOffTheTeachingDelay) {
+  // A sensor 17 steps (34 ms, about one 30 fps frame) late: the IO still receives the true slip
+  // sensorimotor_delay_ms (100 ms: 50 steps, and one more for the step's own start) old.
+  for (const bool match : {true, false}) {
+    ExperimentConfig config;
+    config.loop.match_slip_latency = match;
+    config.loop.paper_inputs = true;  // a constant error full scale: the normalisation is exact
+    LateSensor sensor;
+    sensor.latency_steps = 17;
+    double full = 0, delay_ms = 0;
+    const TrialTrace t = late_sensor_trace(config, &sensor, &full, &delay_ms);
+    EXPECT_NEAR(delay_ms, match ? 66.0 : 100.0, 1e-9);
+    const long long age = 51 + (match ? 0 : 17);
+    const long long first = 500;  // the second trial's first step in the sensor's record
+    int checked = 0;
+    for (std::size_t k = 80; k < t.t_s.size(); k += 23) {
+      // The loop keeps no slip of a quick phase's steps (saccadic suppression).
+      if (t.quick_phase[k - 51] != 0) continue;
+      const double slip = sensor.seen[first + k - age];
+      EXPECT_NEAR(t.io_ag_input[k], std::clamp(slip / full, 0.0, 1.0), 1e-12) << k << match;
+      EXPECT_NEAR(t.io_ant_input[k], std::clamp(-slip / full, 0.0, 1.0), 1e-12) << k << match;
+      ++checked;
+    }
+    EXPECT_GT(checked, 15);
+  }
+}
+
+TEST(SlipSensor, StepsTheSensorCannotSeeTeachNothing) {
+  ExperimentConfig config;
+  LateSensor sensor;
+  sensor.blind = [](long long k) { return (k / 25) % 2 == 1; };  // blind 50 ms out of 100
+  double full = 0, delay_ms = 0;
+  const TrialTrace t = late_sensor_trace(config, &sensor, &full, &delay_ms);
+  int blind = 0, taught = 0;
+  for (std::size_t k = 0; k < t.t_s.size(); ++k) {
+    if (k < 51 || t.quick_phase[k - 51] != 0) continue;
+    const long long j = 500 + static_cast<long long>(k) - 51;  // the step the IO reads
+    if (sensor.blind(j)) {
+      EXPECT_EQ(t.io_ag_input[k], 0.0) << k;
+      EXPECT_EQ(t.io_ant_input[k], 0.0) << k;
+      ++blind;
+    } else if (t.io_ag_input[k] + t.io_ant_input[k] > 0) {
+      ++taught;
+    }
+  }
+  EXPECT_GT(blind, 200);
+  EXPECT_GT(taught, 100);
+}
+
+TEST(SlipSensor, ALatencyAsLongAsTheTeachingDelayIsRefused) {
+  ExperimentConfig config;
+  KinematicBackend head;
+  VorLoop loop(config, HeadMotion::sinusoid(Plane::kHorizontal, 90.0, 1.0), head, 5, false, 1);
+  EXPECT_THROW(loop.set_slip_latency_ms(100.0), std::invalid_argument);
+  EXPECT_THROW(loop.set_slip_latency_ms(-1.0), std::invalid_argument);
+  loop.set_slip_latency_ms(33.3);
+  EXPECT_NEAR(loop.teaching_delay_ms(), 66.0, 1e-9);  // 33.35 steps of 2 ms, rounded
+}
+
 }  // namespace
 }  // namespace vorbench
