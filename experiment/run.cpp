@@ -341,6 +341,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     vo.camera_fps = o.camera_fps;
     vo.plane = sc.plane;
     vo.trials = sc.trials;
+    vo.trial_s = sc.motion().trial_s();
     vo.step_s = config.loop.step_ms * 1e-3;
     vision::RunVision vision(vo, *backend);
     loop.set_slip_latency_ms(vision.slip_latency_ms());

@@ -53,6 +53,13 @@ add_test(NAME flow_latency
 # Mesa's OSMesa never frees its framebuffer records (sim/lsan_osmesa.supp): the sanitizer build.
 set_tests_properties(flow_latency PROPERTIES LABELS unit TIMEOUT 600
   ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/sim/lsan_osmesa.supp")
+# A flow-taught run learns, and its video shows the measured beside the true slip
+# (tests/flow_taught_test.py).
+add_test(NAME flow_taught
+         COMMAND python3 ${CMAKE_SOURCE_DIR}/tests/flow_taught_test.py $<TARGET_FILE:vorbench>
+                 ${CMAKE_CURRENT_BINARY_DIR}/flow_taught)
+set_tests_properties(flow_taught PROPERTIES LABELS unit TIMEOUT 900
+  ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/sim/lsan_osmesa.supp")
 endif()
 
 # The official iCub head (robotology icub-models, found through VORBENCH_ICUB_MODELS; not part of

@@ -47,7 +47,10 @@ int RunVision::film_index(int trial) const {
 }
 
 double RunVision::on_step(long long k, int trial, const HeadState& st, double encoder_slip) {
-  if (trial != trial_) finish_trial(trial);
+  if (trial != trial_) {
+    finish_trial(trial);
+    trial_first_step_ = k;
+  }
   if (!measured(trial) && !filmed(trial)) return encoder_slip;
   const long long frame =
       static_cast<long long>(std::floor((k + 1) * step_s_ * o_.camera_fps + 1e-9));
@@ -70,7 +73,8 @@ double RunVision::on_step(long long k, int trial, const HeadState& st, double en
     view.readout = {"",   trial + 1, st.head_velocity_deg_s(plane_), st.eye_velocity_deg_s(plane_),
                     slip, trials_};
     if (frames_.size() < filmed_.size()) frames_.resize(filmed_.size());
-    frames_[index].push_back({compose_trial_column(view), slip});
+    const double t_trial = static_cast<double>(k - trial_first_step_) * step_s_;
+    frames_[index].push_back({compose_trial_column(view), slip, encoder_slip, t_trial});
   }
   return teach_from_flow_ ? held_ : encoder_slip;
 }
@@ -96,23 +100,38 @@ std::string RunVision::write_movie(const std::string& dir, const LearningCurves&
   if (static_cast<int>(curves.mae_deg_s.size()) < filmed_.back())
     throw std::runtime_error("the learning curves end before the last filmed trial");
   const cv::Size column = frames_.front().front().column.size();
-  VideoFileWriter writer((fs::path(dir) / "video.mp4").string(), {2 * column.width, column.height},
+  VideoFileWriter writer((fs::path(dir) / "video.mp4").string(), {3 * column.width, column.height},
                          o_.camera_fps);
+  const std::string taught = teach_from_flow_ ? "the olive is taught the flow's slip"
+                                              : "the olive is taught the joints' slip";
   for (size_t i = 0; i < filmed_.size(); ++i) {
     const int trial = filmed_[i];
     const double mean_slip = i < filmed_mean_slip_.size() ? filmed_mean_slip_[i] : NAN;
     char mae_gain[64];
     std::snprintf(mae_gain, sizeof mae_gain, "trial MAE %.1f deg/s, gain %.2f",
                   curves.mae_deg_s[trial - 1], curves.gain[trial - 1]);
+    SlipSeries series;
+    series.trial_s = o_.trial_s;
     for (const FilmedFrame& f : frames_[i]) {
+      series.t_s.push_back(f.t_s);
+      series.measured.push_back(f.slip_deg_s);
+      series.truth.push_back(f.true_slip_deg_s);
+    }
+    for (std::size_t j = 0; j < frames_[i].size(); ++j) {
+      const FilmedFrame& f = frames_[i][j];
       const std::vector<std::string> lines = {
           "trial " + std::to_string(trial) + " of " + std::to_string(trials_),
-          "slip now " + format_slip(f.slip_deg_s),
           "trial mean |slip| " + format_slip(mean_slip),
           mae_gain,
       };
-      writer.write(
-          compose_course_frame(f.column, draw_learning_panel(curves, trial, lines, column)));
+      const std::vector<std::string> slip_lines = {
+          "retinal slip now",
+          "flow (measured) " + format_slip(f.slip_deg_s),
+          "true (joints)   " + format_slip(f.true_slip_deg_s),
+          taught,
+      };
+      writer.write(compose_course_frame(f.column, draw_slip_panel(series, j, slip_lines, column),
+                                        draw_learning_panel(curves, trial, lines, column)));
     }
   }
   writer.close();
@@ -172,7 +191,11 @@ std::string write_batch_movie(const std::vector<std::pair<std::string, std::stri
     std::vector<std::vector<cv::Mat>> one(captures.size());
     for (size_t k = 0; k < captures.size(); ++k)
       if (!current[k].empty()) one[k].push_back(current[k]);
-    const cv::Mat grid = compose_batch_movie(one, titles).front();
+    // Tiles keep the runs' aspect (a run's video is three 320 x 480 panels wide), 480 wide.
+    cv::Size tile = {480, 360};
+    for (const auto& m : one)
+      if (!m.empty()) tile.height = 2 * std::max(1, (240 * m.front().rows) / m.front().cols);
+    const cv::Mat grid = compose_batch_movie(one, titles, 3, tile).front();
     if (!writer) writer.emplace(path, grid.size(), 30.0);
     writer->write(grid);
     if (index <= 7) snapshot = grid;  // a quarter period into the first trial

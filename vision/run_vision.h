@@ -23,6 +23,7 @@ struct RunVisionOptions {
   Plane plane = Plane::kHorizontal;
   int trials = 1;
   double step_s = 0.002;  // the loop's step
+  double trial_s = 1.0;   // one trial's length (the video's slip axis)
 };
 
 // The trials the video of a run shows, 1-based, in order and without repeats: trial 1, 10%, 25%,
@@ -75,15 +76,18 @@ class RunVision {
   const std::vector<double>& slips() const { return slips_; }
 
   // video.mp4: the filmed trials one after another, each frame the trial's column
-  // (third-person view, eye camera with flow and readout) beside the MAE and gain curves of
-  // `curves` up to that trial and its slip; snapshot.png: the first filmed trial beside the last
+  // (third-person view, eye camera with flow and readout), the measured beside the true slip
+  // over the trial so far (draw_slip_panel), and the MAE and gain curves of `curves` up to that
+  // trial; snapshot.png: the first filmed trial beside the last
   // at peak head velocity (Fig. 8). Returns the video's path ("" without --video).
   std::string write_movie(const std::string& dir, const LearningCurves& curves) const;
 
  private:
   struct FilmedFrame {
-    cv::Mat column;           // compose_trial_column
-    double slip_deg_s = NAN;  // this frame's (instantaneous)
+    cv::Mat column;                // compose_trial_column
+    double slip_deg_s = NAN;       // this frame's flow (NaN: nothing to track)
+    double true_slip_deg_s = NAN;  // the joints' slip at this frame
+    double t_s = 0.0;              // within the trial
   };
   int film_index(int trial) const;
   static SlipOptions slip_options(const RunVisionOptions& o) {
@@ -101,6 +105,7 @@ class RunVision {
   TrialSlipMeter meter_;
   std::vector<double> slips_;
   int trial_ = -1;
+  long long trial_first_step_ = 0;
   long long last_frame_ = -1;
   double held_ = NAN;
   CameraFrame eye_, scene_;

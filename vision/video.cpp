@@ -234,6 +234,126 @@ cv::Mat draw_learning_panel(const LearningCurves& curves, int upto_trial,
   return panel;
 }
 
+const cv::Scalar kMeasuredSlipColour(0, 220, 0);  // green, as the flow's arrows
+const cv::Scalar kTrueSlipColour(255, 255, 255);  // white
+const cv::Scalar kSlipErrorColour(60, 60, 255);   // red
+
+SlipPanelLayout slip_panel_layout(cv::Size size) {
+  constexpr int kLeft = 40, kRight = 10, kTextH = 120, kGap = 30;
+  SlipPanelLayout l;
+  l.text = cv::Rect(0, 0, size.width, kTextH);
+  const int plot_w = size.width - kLeft - kRight;
+  const int rest = size.height - kTextH - 3 * kGap;
+  const int slip_h = rest * 3 / 5;
+  l.slip_plot = cv::Rect(kLeft, kTextH + kGap, plot_w, slip_h);
+  l.error_plot = cv::Rect(kLeft, kTextH + 2 * kGap + slip_h, plot_w, rest - slip_h);
+  return l;
+}
+
+namespace {
+
+// Curves of y(t) for t in 0..t_max in `axes`, y over -y_max..y_max (a grey zero line), frames
+// 0..upto; NaN values break the line.
+void draw_signed_curves(cv::Mat* panel, const cv::Rect& axes, const std::vector<double>& t,
+                        const std::vector<const std::vector<double>*>& ys,
+                        const std::vector<cv::Scalar>& colours, std::size_t upto, double t_max,
+                        double y_max, const std::string& title, const cv::Scalar& title_colour) {
+  const cv::Scalar axis_colour(160, 160, 160);
+  auto point = [&](double tt, double v) {
+    const double fx = std::clamp(tt / t_max, 0.0, 1.0);
+    const double fy = std::clamp(0.5 + 0.5 * v / y_max, 0.0, 1.0);
+    return cv::Point(
+        axes.x + static_cast<int>(std::lround(fx * (axes.width - 1))),
+        axes.y + axes.height - 1 - static_cast<int>(std::lround(fy * (axes.height - 1))));
+  };
+  cv::rectangle(*panel, axes, axis_colour, 1);
+  cv::line(*panel, point(0, 0), point(t_max, 0), cv::Scalar(110, 110, 110), 1);
+  cv::putText(*panel, title, {axes.x, axes.y - 6}, kFont, kFontScale, title_colour, 1, cv::LINE_AA);
+  char range[2][32];  // snprintf, not "+" + string: GCC 12 warns falsely on the latter
+  std::snprintf(range[0], sizeof range[0], "+%.0f", y_max);
+  std::snprintf(range[1], sizeof range[1], "-%.0f", y_max);
+  cv::putText(*panel, range[0], {2, axes.y + 10}, kFont, 0.35, axis_colour, 1, cv::LINE_AA);
+  cv::putText(*panel, range[1], {2, axes.y + axes.height}, kFont, 0.35, axis_colour, 1,
+              cv::LINE_AA);
+  cv::putText(*panel, "0 s", {axes.x - 3, axes.y + axes.height + 13}, kFont, 0.35, axis_colour, 1,
+              cv::LINE_AA);
+  char last[32];
+  std::snprintf(last, sizeof last, "%.1f s", t_max);
+  int baseline = 0;
+  const int w = cv::getTextSize(last, kFont, 0.35, 1, &baseline).width;
+  cv::putText(*panel, last, {axes.x + axes.width - w, axes.y + axes.height + 13}, kFont, 0.35,
+              axis_colour, 1, cv::LINE_AA);
+  for (std::size_t c = 0; c < ys.size(); ++c) {
+    std::vector<cv::Point> pts;
+    auto flush = [&] {
+      if (pts.size() > 1) cv::polylines(*panel, pts, false, colours[c], 1, cv::LINE_AA);
+      if (pts.size() == 1) cv::circle(*panel, pts[0], 1, colours[c], cv::FILLED);
+      pts.clear();
+    };
+    for (std::size_t i = 0; i <= upto; ++i) {
+      if (std::isfinite((*ys[c])[i])) {
+        pts.push_back(point(t[i], (*ys[c])[i]));
+      } else {
+        flush();
+      }
+    }
+    if (!pts.empty()) cv::circle(*panel, pts.back(), 3, colours[c], cv::FILLED, cv::LINE_AA);
+    flush();
+  }
+}
+
+double abs_max(const std::vector<double>& v, std::size_t upto_excl, double floor_value) {
+  double m = floor_value;
+  for (std::size_t i = 0; i < upto_excl; ++i)
+    if (std::isfinite(v[i])) m = std::max(m, std::abs(v[i]));
+  return m;
+}
+
+}  // namespace
+
+cv::Mat draw_slip_panel(const SlipSeries& series, std::size_t upto,
+                        const std::vector<std::string>& lines, cv::Size size) {
+  const std::size_t n = series.t_s.size();
+  if (n == 0 || series.measured.size() != n || series.truth.size() != n)
+    throw std::invalid_argument(
+        "draw_slip_panel: time, measured and true slip need one value per frame each");
+  if (upto >= n)
+    throw std::invalid_argument("draw_slip_panel: frame " + std::to_string(upto) +
+                                " is outside 0.." + std::to_string(n - 1));
+  if (size.width < 160 || size.height < 200)
+    throw std::invalid_argument("draw_slip_panel: the panel must be at least 160x200");
+  if (!(series.trial_s > 0)) throw std::invalid_argument("draw_slip_panel: trial_s must be > 0");
+  cv::Mat panel(size, CV_8UC3, cv::Scalar(24, 24, 24));
+  const SlipPanelLayout l = slip_panel_layout(size);
+  cv::Mat text = panel(l.text);
+  draw_text_lines(&text, lines);
+  // One axis for the whole trial, so the curves do not rescale as the video plays.
+  const double y_max = std::max(abs_max(series.measured, n, 1.0), abs_max(series.truth, n, 1.0));
+  draw_signed_curves(&panel, l.slip_plot, series.t_s, {&series.truth, &series.measured},
+                     {kTrueSlipColour, kMeasuredSlipColour}, upto, series.trial_s, y_max,
+                     "slip (deg/s): flow vs true", kMeasuredSlipColour);
+  std::vector<double> error(n);
+  for (std::size_t i = 0; i < n; ++i) error[i] = series.measured[i] - series.truth[i];
+  draw_signed_curves(&panel, l.error_plot, series.t_s, {&error}, {kSlipErrorColour}, upto,
+                     series.trial_s, abs_max(error, n, 5.0), "flow - true (deg/s)",
+                     kSlipErrorColour);
+  return panel;
+}
+
+cv::Mat compose_course_frame(const cv::Mat& trial_column, const cv::Mat& slip_panel,
+                             const cv::Mat& learning_panel) {
+  for (const cv::Mat* m : {&slip_panel, &learning_panel}) {
+    if (trial_column.type() != CV_8UC3 || m->type() != CV_8UC3 || trial_column.rows != m->rows) {
+      throw std::invalid_argument(
+          "compose_course_frame: the trial column and the panels must be 8-bit BGR images of one "
+          "height");
+    }
+  }
+  cv::Mat frame;
+  cv::hconcat(std::vector<cv::Mat>{trial_column, slip_panel, learning_panel}, frame);
+  return frame;
+}
+
 cv::Mat compose_course_frame(const cv::Mat& trial_column, const cv::Mat& learning_panel) {
   if (trial_column.type() != CV_8UC3 || learning_panel.type() != CV_8UC3 ||
       trial_column.rows != learning_panel.rows) {

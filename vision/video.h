@@ -83,10 +83,36 @@ cv::Mat draw_learning_panel(const LearningCurves& curves, int upto_trial,
 // The MAE and gain colours of draw_learning_panel (BGR), for tests and legends.
 extern const cv::Scalar kMaeColour, kGainColour;
 
+// The retinal slip of one filmed trial, frame by frame: what the optical flow measured and the
+// true slip (head + eye - surround, from the joints) at the same frames.
+struct SlipSeries {
+  std::vector<double> t_s;       // time within the trial
+  std::vector<double> measured;  // deg/s; NaN where the flow found nothing to track
+  std::vector<double> truth;     // deg/s
+  double trial_s = 1.0;          // the x axis spans 0..trial_s
+};
+// Where draw_slip_panel puts things: text on top, the two slips over the trial below, their
+// difference (measured - true) at the bottom.
+struct SlipPanelLayout {
+  cv::Rect text, slip_plot, error_plot;
+};
+SlipPanelLayout slip_panel_layout(cv::Size size);
+// The panel beside the eye camera that shows the measured slip (green) and the true slip
+// (white) side by side, over the trial up to frame `upto` (0-based, inclusive), on one y axis
+// fixed for the trial (+- the larger peak of the two), and their difference (red) on a
+// +-max(5 deg/s, its peak) axis. Throws std::invalid_argument when the series differ in length,
+// are empty, `upto` is outside them, or the size is smaller than 160x200.
+cv::Mat draw_slip_panel(const SlipSeries& series, std::size_t upto,
+                        const std::vector<std::string>& lines, cv::Size size = {320, 480});
+extern const cv::Scalar kMeasuredSlipColour, kTrueSlipColour, kSlipErrorColour;
+
 // One frame of the video of a run: the trial's column (compose_trial_column) on the left, the
 // learning panel on the right. Throws std::invalid_argument when their heights differ or either
 // is not 8-bit BGR.
 cv::Mat compose_course_frame(const cv::Mat& trial_column, const cv::Mat& learning_panel);
+// The same with the slip panel between them: column | slip panel | learning panel.
+cv::Mat compose_course_frame(const cv::Mat& trial_column, const cv::Mat& slip_panel,
+                             const cv::Mat& learning_panel);
 
 // A grid of equally sized tiles (the six scenarios of a batch: 3 columns x 2 rows), each resized
 // to `tile` and titled in its top-left corner. Missing tiles (fewer than rows x columns) stay

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <opencv2/imgcodecs.hpp>
 
 #include "tests/vision/expect_error.h"
@@ -189,6 +190,72 @@ TEST(Video, LearningPanelRefusesBadCurves) {
   uneven.gain.pop_back();
   EXPECT_THROW(draw_learning_panel(uneven, 1, {}), std::invalid_argument);
   EXPECT_THROW(compose_course_frame(cv::Mat(480, 320, CV_8UC3), cv::Mat(240, 320, CV_8UC3)),
+               std::invalid_argument);
+}
+
+SlipSeries sine_slip_series(int frames = 31) {
+  SlipSeries s;
+  s.trial_s = 1.0;
+  for (int i = 0; i < frames; ++i) {
+    const double t = i / 30.0;
+    s.t_s.push_back(t);
+    s.truth.push_back(60.0 * std::sin(2.0 * std::numbers::pi * t));
+    // The flow reads 3 deg/s high and sees nothing on frames 10-12.
+    s.measured.push_back(i >= 10 && i <= 12 ? NAN : s.truth.back() + 3.0);
+  }
+  return s;
+}
+
+TEST(Video, SlipPanelShowsTheMeasuredBesideTheTrueSlipUpToTheFrame) {
+  const SlipSeries s = sine_slip_series();
+  const cv::Mat panel = draw_slip_panel(s, 20, {"retinal slip now"});
+  ASSERT_EQ(panel.size(), cv::Size(320, 480));
+  const SlipPanelLayout l = slip_panel_layout(panel.size());
+  const cv::Rect& a = l.slip_plot;
+  // The y axis spans +-63 deg/s (the larger peak of the two); x spans the trial.
+  auto column = [&](double t) { return a.x + static_cast<int>(std::lround(t * (a.width - 1))); };
+  auto row = [&](const cv::Rect& axes, double v, double y_max) {
+    return axes.y + axes.height - 1 -
+           static_cast<int>(std::lround((0.5 + 0.5 * v / y_max) * (axes.height - 1)));
+  };
+  const double y_max = 63.0;
+  for (int i : {2, 5, 8, 15, 18}) {
+    const cv::Rect near(column(s.t_s[i]) - 1, row(a, s.measured[i], y_max) - 2, 3, 5);
+    EXPECT_GT(count_colour(panel(near), kMeasuredSlipColour), 0) << "frame " << i;
+    const cv::Rect near_true(column(s.t_s[i]) - 1, row(a, s.truth[i], y_max) - 2, 3, 5);
+    EXPECT_GT(count_white(panel(near_true)), 0) << "frame " << i;
+  }
+  // Nothing drawn after frame 20 (beyond the end dot's radius), and the measured curve breaks
+  // where the flow saw nothing.
+  const int after = column(s.t_s[20]) + 5;
+  const cv::Rect later(after, a.y + 1, a.br().x - 1 - after, a.height - 2);
+  EXPECT_EQ(count_colour(panel(later), kMeasuredSlipColour), 0);
+  EXPECT_EQ(count_white(panel(later)), 0);
+  const int gap0 = column(s.t_s[9]) + 2, gap1 = column(s.t_s[13]) - 2;
+  EXPECT_EQ(
+      count_colour(panel(cv::Rect(gap0, a.y + 1, gap1 - gap0, a.height - 2)), kMeasuredSlipColour),
+      0);
+  EXPECT_GT(count_white(panel(cv::Rect(gap0, a.y + 1, gap1 - gap0, a.height - 2))), 0);
+  // The difference: a flat line 3 deg/s above zero on a +-5 deg/s axis.
+  const cv::Rect& e = l.error_plot;
+  const int y3 = row(e, 3.0, 5.0);
+  const int x5 = e.x + static_cast<int>(std::lround(s.t_s[5] * (e.width - 1)));
+  EXPECT_GT(count_colour(panel(cv::Rect(x5 - 1, y3 - 1, 3, 3)), kSlipErrorColour), 0);
+  EXPECT_EQ(count_colour(panel(cv::Rect(x5 - 1, row(e, 0.0, 5.0) + 3, 3, 5)), kSlipErrorColour), 0);
+  // The text on top.
+  EXPECT_GT(count_white(panel(l.text)), 30);
+}
+
+TEST(Video, SlipPanelRefusesBadSeries) {
+  SlipSeries s = sine_slip_series(5);
+  EXPECT_THROW(draw_slip_panel(s, 5, {}), std::invalid_argument);
+  EXPECT_THROW(draw_slip_panel(s, 0, {}, {100, 100}), std::invalid_argument);
+  s.truth.pop_back();
+  EXPECT_THROW(draw_slip_panel(s, 0, {}), std::invalid_argument);
+  EXPECT_THROW(draw_slip_panel(SlipSeries{}, 0, {}), std::invalid_argument);
+  const cv::Mat column(480, 320, CV_8UC3), panel(480, 320, CV_8UC3);
+  EXPECT_EQ(compose_course_frame(column, panel, panel).size(), cv::Size(960, 480));
+  EXPECT_THROW(compose_course_frame(column, cv::Mat(240, 320, CV_8UC3), panel),
                std::invalid_argument);
 }
 
