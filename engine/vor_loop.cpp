@@ -248,6 +248,7 @@ void VorLoop::robot_step(long long k, TrialTrace* trace) {
   // T2 = 50 ms lag on a real or simulated eye; 10 ms on the ideal one).
   if (quick) quick_phase_settle_ = 5;
   const bool marked = quick || quick_phase_settle_ > 0;
+  step_marked_ = marked;
   if (!quick && quick_phase_settle_ > 0) --quick_phase_settle_;
   EyeVelocityCommand eye;
   if (motion_.plane == Plane::kHorizontal)

@@ -144,6 +144,9 @@ class VorLoop {
   // before the first trial. Throws std::invalid_argument when it is negative or leaves less
   // than one loop step of delay.
   void set_slip_latency_ms(double latency_ms);
+  // Whether the robot step being made is a quick phase or its settling (its slip teaches
+  // nothing); for a slip_hook whose sensor integrates over several steps.
+  bool quick_phase_marked() const { return step_marked_; }
   double slip_latency_ms() const { return slip_latency_ms_; }
   // The delay the loop itself adds to the slip before the IO reads it.
   double teaching_delay_ms() const { return static_cast<double>(delay_steps_) * step_s_ * 1e3; }
@@ -169,6 +172,7 @@ class VorLoop {
   long long steps_per_trial_;
   long long delay_steps_;
   double slip_latency_ms_ = 0.0;
+  bool step_marked_ = false;
   long long net_step_ = 0, robot_step_ = 0;
   int trials_done_ = 0;
   std::deque<Command> commands_;      // computed, not yet applied

@@ -72,7 +72,8 @@ class RunVision {
           "build leaves out. Fix: build with vision/ (OpenCV)");
   }
   bool active() const { return false; }
-  double on_step(long long, int, const HeadState&, double slip) { return slip; }
+  double on_step(long long, int, const HeadState&, double slip, bool) { return slip; }
+  double slip_latency_ms() const { return 0.0; }
   void finish() {}
   const std::vector<double>& slips() const { return none_; }
   std::string write_movie(const std::string&, const std::vector<TrialSummary>&) const { return ""; }
@@ -344,13 +345,14 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     vo.trial_s = sc.motion().trial_s();
     vo.step_s = config.loop.step_ms * 1e-3;
     vision::RunVision vision(vo, *backend);
-    loop.set_slip_latency_ms(vision.slip_latency_ms());
 #else
     RunVision vision(o);
 #endif
+    loop.set_slip_latency_ms(vision.slip_latency_ms());
     if (vision.active())
-      loop.slip_hook = [&vision](long long k, int trial, const HeadState& st, double slip) {
-        return vision.on_step(k, trial, st, slip);
+      loop.slip_hook = [&vision, &loop](long long k, int trial, const HeadState& st,
+                                        double slip) {
+        return vision.on_step(k, trial, st, slip, loop.quick_phase_marked());
       };
     const std::vector<double>* slips = vision.active() ? &vision.slips() : nullptr;
     loop.network().write_weight_snapshots(files->path(run_file::kWeightsPfpcStart),

@@ -46,7 +46,9 @@ int RunVision::film_index(int trial) const {
   return it != filmed_.end() && *it == trial + 1 ? static_cast<int>(it - filmed_.begin()) : -1;
 }
 
-double RunVision::on_step(long long k, int trial, const HeadState& st, double encoder_slip) {
+double RunVision::on_step(long long k, int trial, const HeadState& st, double encoder_slip,
+                          bool quick_phase) {
+  marked_since_frame_ = marked_since_frame_ || quick_phase;
   if (trial != trial_) {
     finish_trial(trial);
     trial_first_step_ = k;
@@ -62,7 +64,8 @@ double RunVision::on_step(long long k, int trial, const HeadState& st, double en
                              "flow need --backend sim (or a robot with cameras)");
   const auto m = meter_.add(eye_);
   // Held until the next frame; a frame whose flow found nothing to track teaches nothing.
-  held_ = m && m->valid() ? m->slip_deg_s(plane_) : NAN;
+  held_ = m && m->valid() && !marked_since_frame_ ? m->slip_deg_s(plane_) : NAN;
+  marked_since_frame_ = false;
   if (const int index = film_index(trial); index >= 0) {
     const bool has_scene = backend_.capture(Camera::kScene, &scene_);
     TrialView view;

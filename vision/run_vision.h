@@ -66,7 +66,10 @@ class RunVision {
   // The loop's slip hook: the slip the IO is taught (the measured one with --error-source flow,
   // held between camera frames; NaN before the first measurement and for a frame whose flow
   // found nothing to track), filming and measuring the trials asked for.
-  double on_step(long long k, int trial, const HeadState& st, double encoder_slip);
+  // `quick_phase`: the loop marks this step as a quick phase (or its settling). A frame pair
+  // that spans a marked step teaches nothing (saccadic suppression: its flow is the saccade's).
+  double on_step(long long k, int trial, const HeadState& st, double encoder_slip,
+                 bool quick_phase = false);
   void finish() { finish_trial(-1); }
   // How old the slip on_step returns is when it returns it, when it teaches: the flow of frame
   // n is the mean slip between frames n-1 and n (half a period old at frame n), held for one
@@ -108,6 +111,7 @@ class RunVision {
   long long trial_first_step_ = 0;
   long long last_frame_ = -1;
   double held_ = NAN;
+  bool marked_since_frame_ = false;  // a quick phase since the last frame
   CameraFrame eye_, scene_;
   std::vector<int> filmed_;                       // 1-based trials
   std::vector<std::vector<FilmedFrame>> frames_;  // per filmed trial

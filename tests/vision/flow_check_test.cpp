@@ -7,6 +7,7 @@
 
 #include "engine/kinematic_backend.h"
 #include "tests/vision/expect_error.h"
+#include "tests/vision/ray_cast_head.h"
 #include "tests/vision/synthetic_scene.h"
 
 namespace vorbench::vision {
@@ -72,60 +73,9 @@ TEST(FlowCheck, ShortOrFailingSourcesAreReported) {
       "camera unavailable");
 }
 
-// A head backend whose eye camera is the exact ray-cast scene: the head turns about the neck
-// pivot with the motion, the eye turns in the head by the integrated eye-velocity command.
-class RayCastHead final : public HeadBackend {
- public:
-  explicit RayCastHead(const testing::NoisePlaneScene& scene) : scene_(scene) {}
-  std::string name() const override { return "ray-cast"; }
-  bool wall_clock() const override { return false; }
-  HeadState start(const HeadMotion& motion) override {
-    motion_ = motion;
-    t_s_ = 0.0;
-    eye_deg_ = 0.0;
-    return state({});
-  }
-  HeadState step(const EyeVelocityCommand& command, double dt_s) override {
-    t_s_ += dt_s;
-    eye_deg_ +=
-        dt_s * (motion_.plane == Plane::kHorizontal ? command.version_deg_s : command.tilt_deg_s);
-    return state(command);
-  }
-  void stop() override {}
-  bool capture(Camera camera, CameraFrame* frame) override {
-    if (camera != Camera::kLeftEye) return false;
-    *frame = scene_.render(testing::PinholeCamera{}, pose(), t_s_);
-    return true;
-  }
-  CameraPose pose() const {
-    const Eigen::Vector3d axis = testing::head_axis(motion_.plane);
-    const Eigen::Matrix3d head = testing::rotation_about(axis, motion_.position_deg(t_s_));
-    CameraPose p;
-    p.position_m = testing::kNeckPivot - head * testing::kNeckPivot;
-    p.world_from_camera = head * testing::rotation_about(axis, eye_deg_);
-    return p;
-  }
-
- private:
-  // Encoders in the engine's convention; here a positive head angle turns the camera right (up).
-  HeadState state(const EyeVelocityCommand& command) const {
-    HeadState s;
-    s.t_s = t_s_;
-    const int neck = motion_.plane == Plane::kHorizontal ? 2 : 0;
-    s.neck_vel_deg_s[neck] = motion_.velocity_deg_s(t_s_);
-    s.eyes_vel_deg_s[0] = command.tilt_deg_s;
-    s.eyes_vel_deg_s[1] = command.version_deg_s;
-    return s;
-  }
-
-  const testing::NoisePlaneScene& scene_;
-  HeadMotion motion_;
-  double t_s_ = 0.0, eye_deg_ = 0.0;
-};
-
 TEST(FlowCheck, HeadBackendSourceTakesTruthFromTheCameraPose) {
   const testing::NoisePlaneScene scene(13);
-  RayCastHead head(scene);
+  testing::RayCastHead head(scene);
   const FlowCheckSource source = head_backend_flow_source(
       head, Camera::kLeftEye, [&head] { return head.pose(); }, 1.0 / 30.0,
       Eigen::Vector3d(0, 0, scene.distance_m()), Eigen::Vector3d::UnitZ());
@@ -166,7 +116,7 @@ TEST(FlowCheck, HeadBackendSourceNeedsACameraOfTheCaseSize) {
   testing::expect_error_mentioning<std::runtime_error>([&] { source(FlowCheckCase{}); },
                                                        "has no such camera");
   const testing::NoisePlaneScene scene(13);
-  RayCastHead head(scene);
+  testing::RayCastHead head(scene);
   FlowCheckCase big;
   big.width = 640;
   big.height = 480;
