@@ -6,7 +6,7 @@ find_package(CLI11 REQUIRED)
 set(VORBENCH_COMMAND_NEEDS
     "cmd_sim:vorbench_sim"
     "cmd_snapshot:vorbench_sim,vorbench_models"
-    "cmd_flowcheck:vorbench_sim,vorbench_vision"
+    "cmd_flowcheck:vorbench_sim,vorbench_vision,vorbench_models"
     "cmd_model:vorbench_models"
     "cmd_import:vorbench_robot"
     "cmd_robot_backend:vorbench_robot"

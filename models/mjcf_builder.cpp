@@ -859,13 +859,20 @@ ModelBuildResult Builder::build() {
     write_file_atomically(path, mesh_to_stl(asset, o_.urdf_path + ": mesh '" + name + "'"));
     result.files_written.push_back(path);
   }
+  const TextureKind* kind = nullptr;
+  try {
+    kind = &find_texture_kind(o_.texture_kind);
+  } catch (const std::invalid_argument& e) {
+    throw ModelError(std::string("models: texture_kind: ") + e.what());
+  }
   NoiseTextureOptions tex;
   tex.width_px = o_.texture_width_px;
   tex.height_px = o_.texture_height_px;
   tex.seed = o_.texture_seed;
   const std::string texture_path =
       (fs::path(o_.out_dir) / "textures" / "target_noise.png").string();
-  write_png_rgb(texture_path, tex.width_px, tex.height_px, make_noise_texture(tex));
+  write_png_rgb(texture_path, tex.width_px, tex.height_px,
+                make_noise_texture(with_texture_kind(tex, *kind)));
   result.files_written.push_back(texture_path);
 
   const int off_w = std::max(eye_width_px_, o_.scene_width_px);
@@ -905,9 +912,14 @@ ModelBuildResult Builder::build() {
        "texuniform=\"false\" specular=\"0\" shininess=\"0\" reflectance=\"0\"/>\n";
   // The surround (below) carries the same noise at the front plane's scale: one texture per
   // target_width_m x target_height_m.
-  x += "    <material name=\"target_surround\" texture=\"target_noise\" texrepeat=\"" +
-       num(1.0 / o_.target_width_m) + " " + num(1.0 / o_.target_height_m) +
-       "\" texuniform=\"true\" specular=\"0\" shininess=\"0\" reflectance=\"0\"/>\n";
+  if (!o_.textured_surround) {
+    x += "    <material name=\"target_surround\" rgba=\"0.5 0.5 0.5 1\" specular=\"0\" "
+         "shininess=\"0\" reflectance=\"0\"/>\n";
+  } else {
+    x += "    <material name=\"target_surround\" texture=\"target_noise\" texrepeat=\"" +
+         num(1.0 / o_.target_width_m) + " " + num(1.0 / o_.target_height_m) +
+         "\" texuniform=\"true\" specular=\"0\" shininess=\"0\" reflectance=\"0\"/>\n";
+  }
   x += "    <texture name=\"floor_checker\" type=\"2d\" builtin=\"checker\" rgb1=\"0.55 0.55 0.5\" "
        "rgb2=\"0.4 0.4 0.38\" width=\"256\" height=\"256\"/>\n";
   x +=

@@ -86,6 +86,12 @@ struct ModelBuildOptions {
   double target_distance_m = 1.0;
   double target_width_m = 3.0, target_height_m = 2.0;
   std::uint64_t texture_seed = 1;
+  // The texture's kind (models/noise_texture.h: noise, coarse, faint, uniform), on the front
+  // plane and the surround alike.
+  std::string texture_kind = "noise";
+  // false: the surround planes are a flat grey, so that only the front plane carries texture
+  // (to measure where the eye's view leaves it: `vorbench flowcheck --coverage`).
+  bool textured_surround = true;
   int texture_width_px = 1200, texture_height_px = 800;
 };
 

@@ -38,11 +38,12 @@ struct Lattice {
 
 std::vector<std::uint8_t> make_noise_texture(const NoiseTextureOptions& o) {
   if (o.width_px <= 0 || o.height_px <= 0 || o.finest_cell_px < 1 ||
-      o.coarsest_cell_px < o.finest_cell_px) {
+      o.coarsest_cell_px < o.finest_cell_px || !(o.contrast >= 0.0 && o.contrast <= 1.0)) {
     throw std::invalid_argument(
         "noise texture: need width, height > 0 and 1 <= finest_cell_px <= "
-        "coarsest_cell_px (got " +
-        std::to_string(o.finest_cell_px) + ", " + std::to_string(o.coarsest_cell_px) + ")");
+        "coarsest_cell_px, 0 <= contrast <= 1 (got " +
+        std::to_string(o.finest_cell_px) + ", " + std::to_string(o.coarsest_cell_px) + ", " +
+        std::to_string(o.contrast) + ")");
   }
   std::mt19937_64 rng(o.seed);
   // Four fields: a shared luminance and three per-channel tints, each a sum of octaves with
@@ -79,14 +80,44 @@ std::vector<std::uint8_t> make_noise_texture(const NoiseTextureOptions& o) {
   const double sd = std::sqrt(var / static_cast<double>(n));
   std::vector<std::uint8_t> rgb(n * 3);
   for (std::size_t i = 0; i < n; ++i) {
-    const double lum = 0.5 + 0.2 * (channels[i * 4] - mean) / std::max(sd, 1e-12);
+    // (0.2 * contrast) is exactly 0.2 at contrast 1: the default texture keeps its bytes.
+    const double lum = 0.5 + (0.2 * o.contrast) * (channels[i * 4] - mean) / std::max(sd, 1e-12);
     for (int c = 0; c < 3; ++c) {
-      const double tint = 0.15 * (channels[i * 4 + 1 + c] - 0.5) / std::max(sd, 1e-12) * 0.5;
+      const double tint =
+          (0.15 * o.contrast) * (channels[i * 4 + 1 + c] - 0.5) / std::max(sd, 1e-12) * 0.5;
       const double v = std::clamp(lum + tint, 0.0, 1.0);
       rgb[i * 3 + c] = static_cast<std::uint8_t>(std::lround(v * 255.0));
     }
   }
   return rgb;
+}
+
+const std::vector<TextureKind>& texture_kinds() {
+  // Cells are texels of the 1200 x 800 texture on the 3 x 2 m front plane (2.5 mm each); an eye
+  // pixel at 320x240, fovy 50 covers ~3.6 mm at 1 m.
+  static const std::vector<TextureKind> kKinds = {
+      {"noise", "full-contrast 1/f noise, blobs of 64 to 2 texels (the default)", 64, 2, 1.0},
+      {"coarse", "quarter-contrast noise of large blobs only, 256 to 16 texels", 256, 16, 0.25},
+      {"faint", "2 % of the default's contrast: about one grey level, near uniform", 64, 2, 0.02},
+      {"uniform", "flat mid grey: nothing for the flow to track", 64, 2, 0.0},
+  };
+  return kKinds;
+}
+
+const TextureKind& find_texture_kind(const std::string& name) {
+  std::string names;
+  for (const TextureKind& k : texture_kinds()) {
+    if (name == k.name) return k;
+    names += std::string(names.empty() ? "" : ", ") + k.name;
+  }
+  throw std::invalid_argument("unknown texture kind '" + name + "': choose one of " + names);
+}
+
+NoiseTextureOptions with_texture_kind(NoiseTextureOptions options, const TextureKind& kind) {
+  options.coarsest_cell_px = kind.coarsest_cell_px;
+  options.finest_cell_px = kind.finest_cell_px;
+  options.contrast = kind.contrast;
+  return options;
 }
 
 }  // namespace vorbench::models

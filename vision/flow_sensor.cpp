@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iomanip>
 #include <numeric>
+#include <optional>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
@@ -22,7 +23,8 @@ constexpr double kPi = 3.14159265358979323846;
 // time and the camera's pose: the frames the pipeline really took.
 class CaptureRecorder final : public HeadBackend {
  public:
-  CaptureRecorder(HeadBackend& inner, const CameraPoseProbe& pose) : inner_(inner), pose_(pose) {}
+  CaptureRecorder(HeadBackend& inner, const CameraPoseProbe& pose, FlowMethod method)
+      : inner_(inner), pose_(pose), estimator_(slip_options(method)) {}
   std::string name() const override { return inner_.name(); }
   bool wall_clock() const override { return inner_.wall_clock(); }
   HeadState start(const HeadMotion& motion) override {
@@ -39,15 +41,33 @@ class CaptureRecorder final : public HeadBackend {
     if (ok && camera == Camera::kLeftEye) {
       times_s.push_back(state_.t_s);
       poses.push_back(pose_());
+      if (const std::optional<SlipMeasurement> m = estimator_.push(*frame)) {
+        ++frames;
+        valid_frames += m->valid() ? 1 : 0;
+        vectors_used += m->vectors_used;
+        confidence += m->confidence;
+        frame_confidence.push_back(m->confidence);
+        texture_fraction += m->texture_fraction;
+      }
     }
     return ok;
   }
   std::vector<double> times_s;
   std::vector<CameraPose> poses;
+  // The frames' flow as the run's estimator sees it (sums over frame pairs).
+  int frames = 0, valid_frames = 0;
+  double vectors_used = 0.0, confidence = 0.0, texture_fraction = 0.0;
+  std::vector<double> frame_confidence;  // per frame pair, in capture order
 
  private:
+  static SlipOptions slip_options(FlowMethod method) {
+    SlipOptions o;
+    o.method = method;
+    return o;
+  }
   HeadBackend& inner_;
   const CameraPoseProbe& pose_;
+  RetinalSlipEstimator estimator_;
   HeadState state_;
 };
 
@@ -63,12 +83,15 @@ struct Trace {
   std::vector<double> frame_t_s;   // frames 1.. (each against the one before)
   std::vector<double> frame_flow;  // the loop's slip right after that frame
   std::vector<double> frame_truth;
+  int frames = 0, valid_frames = 0;
+  double vectors_used = 0.0, confidence = 0.0, texture_fraction = 0.0;
+  std::vector<double> frame_confidence;  // aligned with frame_truth
 };
 
 Trace record(HeadBackend& backend, const CameraPoseProbe& camera_pose,
              const Eigen::Vector3d& plane_point, const Eigen::Vector3d& plane_normal,
              const FlowSensorOptions& o, const HeadMotion& motion, double duration_s) {
-  CaptureRecorder recorder(backend, camera_pose);
+  CaptureRecorder recorder(backend, camera_pose, o.method);
   RunVisionOptions vo;
   vo.error_source = "flow";
   vo.flow_method = flow_method_name(o.method);
@@ -106,6 +129,13 @@ Trace record(HeadBackend& backend, const CameraPoseProbe& camera_pose,
   }
   vision.finish();
   backend.stop();
+  trace.frames = recorder.frames;
+  trace.valid_frames = recorder.valid_frames;
+  trace.vectors_used = recorder.vectors_used;
+  trace.confidence = recorder.confidence;
+  trace.texture_fraction = recorder.texture_fraction;
+  trace.frame_confidence = recorder.frame_confidence;
+  trace.frame_confidence.resize(trace.frame_truth.size(), 0.0);
   return trace;
 }
 
@@ -160,6 +190,17 @@ std::pair<double, double> fit_sine(const std::vector<double>& t, const std::vect
 
 double sinc(double x) { return x == 0.0 ? 1.0 : std::sin(kPi * x) / (kPi * x); }
 
+// A Bode point with the pipeline's expectation at frequency f filled in.
+FlowSensorBodePoint expected_point(double f, double period_s, double loop_step_s) {
+  FlowSensorBodePoint b;
+  b.frequency_hz = f;
+  b.expected_gain = sinc(f * period_s) * sinc(f * period_s);
+  // The loop samples the held value at its own steps: t_n, t_n + step, ..., t_{n+1} - step,
+  // a mean hold of (T - step) / 2 after the centred difference's T / 2.
+  b.expected_lag_ms = 1e3 * (period_s - 0.5 * loop_step_s);
+  return b;
+}
+
 }  // namespace
 
 FlowSensorReport measure_flow_sensor(HeadBackend& backend, const CameraPoseProbe& camera_pose,
@@ -184,6 +225,25 @@ FlowSensorReport measure_flow_sensor(HeadBackend& backend, const CameraPoseProbe
   const HeadMotion steps = HeadMotion::trapezoid(o.plane, segments);
   const Trace s =
       record(backend, camera_pose, plane_point_m, plane_normal, o, steps, (o.steps + 1) * hold_s);
+  r.frames = s.frames;
+  r.valid_frames = s.valid_frames;
+  if (s.frames > 0) {
+    r.mean_vectors_used = s.vectors_used / s.frames;
+    r.mean_confidence = s.confidence / s.frames;
+    r.mean_texture_fraction = s.texture_fraction / s.frames;
+  }
+  r.flow_blind = 2 * s.valid_frames < s.frames;
+  {
+    double sum = 0.0;
+    int n = 0;
+    for (std::size_t i = 0; i < s.frame_truth.size(); ++i) {
+      if (std::abs(s.frame_truth[i]) >= 0.5 * o.step_velocity_deg_s) {
+        sum += s.frame_confidence[i];
+        ++n;
+      }
+    }
+    r.moving_confidence = n > 0 ? sum / n : std::nan("");
+  }
   std::vector<double> true_t(s.t_s);
   for (double& t : true_t) t -= 0.5 * o.loop_step_s;
   std::vector<double> fit_truth, fit_flow;
@@ -213,6 +273,19 @@ FlowSensorReport measure_flow_sensor(HeadBackend& backend, const CameraPoseProbe
     if (std::isfinite(t_true) && std::isfinite(t_loop))
       r.step_latencies_ms.push_back(1e3 * (t_loop - t_true));
   }
+  if (r.flow_blind) {
+    // The loop got the encoders' slip: nothing here measures the flow.
+    const double nan = std::nan("");
+    r.step_latencies_ms.clear();
+    r.step_latency_ms = r.step_latency_min_ms = r.step_latency_max_ms = nan;
+    r.gain = r.bias_deg_s = r.noise_sd_deg_s = nan;
+    for (double f : o.frequencies_hz) {
+      FlowSensorBodePoint b = expected_point(f, period_s, o.loop_step_s);
+      b.gain = b.phase_lag_deg = b.lag_ms = nan;
+      r.bode.push_back(b);
+    }
+    return r;
+  }
   if (r.step_latencies_ms.empty())
     throw std::runtime_error("flow sensor: the loop's slip never crossed 50 % of a step");
   r.step_latency_ms = std::accumulate(r.step_latencies_ms.begin(), r.step_latencies_ms.end(), 0.0) /
@@ -241,18 +314,13 @@ FlowSensorReport measure_flow_sensor(HeadBackend& backend, const CameraPoseProbe
     const double from = settle_s, to = settle_s + cycles / f;
     const auto [a_true, p_true] = fit_sine(q.t_s, q.true_slip, 0.5 * o.loop_step_s, f, from, to);
     const auto [a_loop, p_loop] = fit_sine(q.t_s, q.loop_slip, 0.0, f, from, to);
-    FlowSensorBodePoint b;
-    b.frequency_hz = f;
+    FlowSensorBodePoint b = expected_point(f, period_s, o.loop_step_s);
     b.gain = a_loop / a_true;
     double lag = (p_true - p_loop) * 180.0 / kPi;
     while (lag < -180.0) lag += 360.0;
     while (lag >= 180.0) lag -= 360.0;
     b.phase_lag_deg = lag;
     b.lag_ms = 1e3 * lag / (360.0 * f);
-    b.expected_gain = sinc(f * period_s) * sinc(f * period_s);
-    // The loop samples the held value at its own steps: t_n, t_n + step, ..., t_{n+1} - step,
-    // a mean hold of (T - step) / 2 after the centred difference's T / 2.
-    b.expected_lag_ms = 1e3 * (period_s - 0.5 * o.loop_step_s);
     r.bode.push_back(b);
   }
   return r;
@@ -282,17 +350,192 @@ void print_flow_sensor(const std::vector<FlowSensorReport>& reports, std::ostrea
         << (r.bode.empty() ? std::nan("") : r.bode.front().expected_lag_ms) << std::setprecision(3)
         << std::setw(8) << r.gain << std::setprecision(2) << std::setw(12) << r.bias_deg_s
         << std::setw(13) << r.noise_sd_deg_s << std::setw(8) << r.frames_at_constant_velocity
-        << "\n";
+        << std::setw(9) << r.options.texture << std::setw(8)
+        << (std::to_string(r.valid_frames) + "/" + std::to_string(r.frames)) << std::setprecision(1)
+        << std::setw(9) << r.mean_vectors_used << std::setprecision(3) << std::setw(11)
+        << r.mean_confidence << std::setw(13) << r.moving_confidence << "\n";
+  }
+  for (const FlowSensorReport& r : reports) {
+    if (r.flow_blind) {
+      out << "flow blind: method " << flow_method_name(r.options.method) << " texture "
+          << r.options.texture << ": " << r.valid_frames << " of " << r.frames
+          << " frames had a valid flow; the run's pipeline hands the loop the encoder slip "
+             "then, so latency, gain, bias and noise are not the flow's (nan)\n";
+    }
   }
   for (const FlowSensorReport& r : reports) {
     for (const FlowSensorBodePoint& b : r.bode) {
       out << "bode: method " << flow_method_name(r.options.method) << " size " << r.options.width
           << "x" << r.options.height << " fps " << std::setprecision(0) << r.options.fps
-          << std::setprecision(2) << " frequency_hz " << b.frequency_hz << std::setprecision(4)
-          << " gain " << b.gain << " expected_gain " << b.expected_gain << std::setprecision(2)
-          << " phase_lag_deg " << b.phase_lag_deg << " lag_ms " << b.lag_ms << " expected_lag_ms "
-          << b.expected_lag_ms << "\n";
+          << " texture " << r.options.texture << std::setprecision(2) << " frequency_hz "
+          << b.frequency_hz << std::setprecision(4) << " gain " << b.gain << " expected_gain "
+          << b.expected_gain << std::setprecision(2) << " phase_lag_deg " << b.phase_lag_deg
+          << " lag_ms " << b.lag_ms << " expected_lag_ms " << b.expected_lag_ms << "\n";
     }
+  }
+  out.flags(flags);
+  out.precision(precision);
+}
+
+namespace {
+
+struct GazeFlow {
+  int vectors = 0;
+  double confidence = 0.0;
+  bool valid = false;
+  double slip_ratio = std::nan("");
+};
+
+// The flow between the eye's images at joints a and b (frame_period_s apart) against the
+// commanded turn of the plane's gaze.
+GazeFlow gaze_flow(const PosedEyeRenderer& render, const std::array<double, 6>& a,
+                   const std::array<double, 6>& b, Plane plane, const GazeCoverageOptions& o,
+                   CameraFrame* first) {
+  *first = render(a);
+  CameraFrame second = render(b);
+  // Posing does not advance time: the pair is stamped one frame period apart.
+  first->t_s = 0.0;
+  second.t_s = o.frame_period_s;
+  SlipOptions so;
+  so.method = o.method;
+  so.central_fraction = o.central_fraction;
+  RetinalSlipEstimator estimator(so);
+  const SlipMeasurement m = estimator.measure(*first, second);
+  GazeFlow g;
+  g.vectors = m.vectors_used;
+  g.confidence = m.confidence;
+  g.valid = m.valid();
+  // HeadState signs: + right / up for head and eyes; the camera's slip: + turning right / up.
+  const int axis_neck = plane == Plane::kHorizontal ? 2 : 0;
+  const int axis_eye = plane == Plane::kHorizontal ? 4 : 3;
+  const double turn_deg = (b[axis_neck] - a[axis_neck]) + (b[axis_eye] - a[axis_eye]);
+  if (g.valid) g.slip_ratio = m.slip_deg_s(plane) * o.frame_period_s / turn_deg;
+  return g;
+}
+
+}  // namespace
+
+GazeCoverageReport measure_gaze_coverage(const PosedEyeRenderer& textured_box,
+                                         const PosedEyeRenderer& target_only,
+                                         const GazeCoverageOptions& o) {
+  if (!(o.step_deg > 0.0) || !(o.probe_deg > 0.0) || !(o.frame_period_s > 0.0) || o.cell_px < 1 ||
+      !(o.central_fraction > 0.0 && o.central_fraction <= 1.0) || !(o.neck_yaw_max_deg >= 0.0) ||
+      !(o.eye_version_max_deg >= 0.0) || !(o.covered_fraction > 0.0 && o.covered_fraction <= 1.0) ||
+      !(o.neck_pitch_min_deg <= 0.0 && o.neck_pitch_max_deg >= 0.0) ||
+      !(o.eye_tilt_min_deg <= 0.0 && o.eye_tilt_max_deg >= 0.0)) {
+    throw std::invalid_argument(
+        "gaze coverage: step_deg, probe_deg, frame_period_s and cell_px must be positive, "
+        "central_fraction and covered_fraction in (0, 1], and each joint range must include 0");
+  }
+  GazeCoverageReport report;
+  report.options = o;
+  for (Plane plane : {Plane::kHorizontal, Plane::kVertical}) {
+    const bool horizontal = plane == Plane::kHorizontal;
+    for (bool with_neck : {false, true}) {
+      for (int direction : {1, -1}) {
+        const double neck_max = !with_neck      ? 0.0
+                                : horizontal    ? o.neck_yaw_max_deg
+                                : direction > 0 ? o.neck_pitch_max_deg
+                                                : -o.neck_pitch_min_deg;
+        const double eye_max = horizontal      ? o.eye_version_max_deg
+                               : direction > 0 ? o.eye_tilt_max_deg
+                                               : -o.eye_tilt_min_deg;
+        // A hair inside the ranges: the backend refuses a joint past its limit, and the limits
+        // pass through radians.
+        constexpr double kInsideDeg = 1e-3;
+        const double reach = neck_max + eye_max;
+        GazeCoverageDrop drop;
+        drop.plane = plane;
+        drop.with_neck = with_neck;
+        drop.direction = direction;
+        drop.reach_deg = reach;
+        drop.target_deg = drop.box_deg = std::nan("");
+        // The joints at |gaze| g in this direction, the neck and the eye sharing it by range.
+        auto joints = [&](double g) {
+          std::array<double, 6> j{};
+          const double share = reach > 0.0 ? std::clamp(g, 0.0, reach) / reach : 0.0;
+          j[horizontal ? 2 : 0] = direction * share * std::max(0.0, neck_max - kInsideDeg);
+          j[horizontal ? 4 : 3] = direction * share * std::max(0.0, eye_max - kInsideDeg);
+          return j;
+        };
+        const int n = static_cast<int>(std::floor(reach / o.step_deg + 1e-9));
+        for (int i = direction > 0 ? 0 : 1; i <= n; ++i) {
+          const double g = i * o.step_deg;
+          // The probe pair ends at g (the far one inside the range).
+          const std::array<double, 6> a = joints(std::max(0.0, g - o.probe_deg));
+          const std::array<double, 6> b = joints(std::max(o.probe_deg, g));
+          GazeCoverageSample s;
+          s.plane = plane;
+          s.with_neck = with_neck;
+          s.gaze_deg = direction * g;
+          s.neck_deg = b[horizontal ? 2 : 0];
+          s.eye_deg = b[horizontal ? 4 : 3];
+          CameraFrame frame;
+          const GazeFlow box = gaze_flow(textured_box, a, b, plane, o, &frame);
+          s.box_coverage =
+              textured_fraction(textured_box(b), o.central_fraction, o.cell_px, o.min_sd);
+          const GazeFlow target = gaze_flow(target_only, a, b, plane, o, &frame);
+          s.target_coverage =
+              textured_fraction(target_only(b), o.central_fraction, o.cell_px, o.min_sd);
+          s.box_vectors = box.vectors;
+          s.box_confidence = box.confidence;
+          s.box_valid = box.valid;
+          s.box_slip_ratio = box.slip_ratio;
+          s.target_vectors = target.vectors;
+          s.target_confidence = target.confidence;
+          s.target_valid = target.valid;
+          s.target_slip_ratio = target.slip_ratio;
+          if (std::isnan(drop.target_deg) && s.target_coverage < o.covered_fraction)
+            drop.target_deg = g;
+          if (std::isnan(drop.box_deg) && s.box_coverage < o.covered_fraction) drop.box_deg = g;
+          report.samples.push_back(s);
+        }
+        report.drops.push_back(drop);
+      }
+    }
+  }
+  return report;
+}
+
+void print_gaze_coverage(const GazeCoverageReport& report, double print_every_deg,
+                         std::ostream& out) {
+  const auto flags = out.flags();
+  const auto precision = out.precision();
+  out << std::left << std::setw(12) << "plane" << std::setw(10) << "joints" << std::right
+      << std::setw(9) << "gaze_deg" << std::setw(9) << "neck_deg" << std::setw(8) << "eye_deg"
+      << std::setw(10) << "box_cover" << std::setw(8) << "box_vec" << std::setw(9) << "box_conf"
+      << std::setw(10) << "box_ratio" << std::setw(13) << "target_cover" << std::setw(11)
+      << "target_vec" << std::setw(12) << "target_conf" << std::setw(13) << "target_ratio"
+      << "\n";
+  out << std::fixed;
+  auto is_drop = [&](const GazeCoverageSample& s) {
+    for (const GazeCoverageDrop& d : report.drops) {
+      if (d.plane == s.plane && d.with_neck == s.with_neck && d.direction * s.gaze_deg > 0.0 &&
+          (std::abs(s.gaze_deg) == d.target_deg || std::abs(s.gaze_deg) == d.box_deg))
+        return true;
+    }
+    return false;
+  };
+  for (const GazeCoverageSample& s : report.samples) {
+    const double every = std::max(print_every_deg, report.options.step_deg);
+    const double k = std::abs(s.gaze_deg) / every;
+    if (std::abs(k - std::round(k)) > 1e-6 && !is_drop(s)) continue;
+    out << std::left << std::setw(12) << plane_name(s.plane) << std::setw(10)
+        << (s.with_neck ? "neck+eye" : "eye") << std::right << std::setprecision(1) << std::setw(9)
+        << s.gaze_deg << std::setw(9) << s.neck_deg << std::setw(8) << s.eye_deg
+        << std::setprecision(3) << std::setw(10) << s.box_coverage << std::setw(8) << s.box_vectors
+        << std::setw(9) << s.box_confidence << std::setw(10) << s.box_slip_ratio << std::setw(13)
+        << s.target_coverage << std::setw(11) << s.target_vectors << std::setw(12)
+        << s.target_confidence << std::setw(13) << s.target_slip_ratio << "\n";
+  }
+  out << std::setprecision(1);
+  for (const GazeCoverageDrop& d : report.drops) {
+    out << "coverage_drop: plane " << plane_name(d.plane) << " joints "
+        << (d.with_neck ? "neck+eye" : "eye") << " direction "
+        << (d.plane == Plane::kHorizontal ? (d.direction > 0 ? "right" : "left")
+                                          : (d.direction > 0 ? "up" : "down"))
+        << " reach_deg " << d.reach_deg << " target_deg " << d.target_deg << " box_deg "
+        << d.box_deg << "\n";
   }
   out.flags(flags);
   out.precision(precision);

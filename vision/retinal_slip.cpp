@@ -60,18 +60,55 @@ class AngularAggregate {
     d_elevation_rad_.push_back(elevation1 - elevation0);
   }
 
-  void finish(double dt_s, SlipMeasurement* m) {
+  void finish(const SlipOptions& o, double dt_s, SlipMeasurement* m) {
     m->vectors_used = static_cast<int>(d_azimuth_rad_.size());
+    // median() reorders its argument: the pairs are kept for the agreement below.
+    const std::vector<double> azimuth(d_azimuth_rad_), elevation(d_elevation_rad_);
     // Turning right moves the scene toward -x (azimuth falls); turning up moves it toward +y
     // (image rows grow downward, so elevation rises).
     m->horizontal_deg_s = -median(d_azimuth_rad_) * kDegPerRad / dt_s;
     m->vertical_deg_s = median(d_elevation_rad_) * kDegPerRad / dt_s;
+    if (azimuth.empty()) return;
+    const double median_az = -m->horizontal_deg_s * dt_s / kDegPerRad;
+    const double median_el = m->vertical_deg_s * dt_s / kDegPerRad;
+    const double tolerance = o.agreement_tolerance_px / std::min(k_.fx_px, k_.fy_px) +
+                             o.agreement_tolerance_fraction * std::hypot(median_az, median_el);
+    int agree = 0;
+    for (std::size_t i = 0; i < azimuth.size(); ++i) {
+      if (std::abs(azimuth[i] - median_az) <= tolerance &&
+          std::abs(elevation[i] - median_el) <= tolerance)
+        ++agree;
+    }
+    m->agreement = static_cast<double>(agree) / static_cast<double>(azimuth.size());
   }
 
  private:
   Intrinsics k_;
   std::vector<double> d_azimuth_rad_, d_elevation_rad_;
 };
+
+// The part of `region` of `grey` covered by cells whose grey standard deviation reaches min_sd.
+double textured_fraction_grey(const cv::Mat& grey, const cv::Rect& region, int cell_px,
+                              double min_sd) {
+  cv::Mat sum, sqsum;
+  cv::integral(grey(region), sum, sqsum, CV_64F, CV_64F);
+  double textured = 0.0;
+  for (int y = 0; y < region.height; y += cell_px) {
+    const int h = std::min(cell_px, region.height - y);
+    for (int x = 0; x < region.width; x += cell_px) {
+      const int w = std::min(cell_px, region.width - x);
+      auto box = [&](const cv::Mat& m) {
+        return m.at<double>(y + h, x + w) - m.at<double>(y, x + w) - m.at<double>(y + h, x) +
+               m.at<double>(y, x);
+      };
+      const double n = static_cast<double>(w) * h;
+      const double mean = box(sum) / n;
+      const double var = std::max(0.0, box(sqsum) / n - mean * mean);
+      if (var >= min_sd * min_sd) textured += n;
+    }
+  }
+  return textured / (static_cast<double>(region.width) * region.height);
+}
 
 std::string describe_time(const CameraFrame& f) {
   std::ostringstream s;
@@ -105,6 +142,18 @@ const std::vector<FlowMethod>& all_flow_methods() {
   static const std::vector<FlowMethod> kAll = {FlowMethod::kLucasKanade, FlowMethod::kDis,
                                                FlowMethod::kFarneback};
   return kAll;
+}
+
+double textured_fraction(const CameraFrame& frame, double central_fraction, int cell_px,
+                         double min_sd) {
+  check_camera_frame(frame, "camera frame");
+  if (!(central_fraction > 0.0 && central_fraction <= 1.0) || cell_px < 1 || !(min_sd >= 0.0)) {
+    throw std::invalid_argument(
+        "textured_fraction: central_fraction in (0, 1], cell_px >= 1 and min_sd >= 0 are "
+        "required");
+  }
+  return textured_fraction_grey(
+      to_grey(frame), central_region(frame.width, frame.height, central_fraction), cell_px, min_sd);
 }
 
 void check_camera_frame(const CameraFrame& frame, const std::string& what) {
@@ -142,6 +191,14 @@ RetinalSlipEstimator::RetinalSlipEstimator(const SlipOptions& options)
   if (!(options_.central_fraction > 0.0 && options_.central_fraction <= 1.0)) {
     throw std::invalid_argument("SlipOptions.central_fraction must be in (0, 1], got " +
                                 std::to_string(options_.central_fraction));
+  }
+  if (options_.texture_cell_px < 1 || !(options_.texture_min_sd >= 0.0) ||
+      !(options_.explained_min_difference >= 0.0) || !(options_.agreement_tolerance_px >= 0.0) ||
+      !(options_.agreement_tolerance_fraction >= 0.0) ||
+      options_.lk_features_for_full_support < 1) {
+    throw std::invalid_argument(
+        "SlipOptions: texture_cell_px >= 1, lk_features_for_full_support >= 1 and non-negative "
+        "texture_min_sd, explained_min_difference and agreement tolerances are required");
   }
   if (options_.lk_max_features < 1 || options_.lk_window_px < 3 || options_.lk_pyramid_levels < 0 ||
       options_.dense_sample_step_px < 1 || options_.dense_draw_step_px < 1) {
@@ -188,6 +245,7 @@ void measure_lucas_kanade(const SlipOptions& o, const cv::Mat& g0, const cv::Mat
   std::vector<cv::Point2f> p0;
   cv::goodFeaturesToTrack(g0, p0, o.lk_max_features, /*qualityLevel=*/0.01, /*minDistance=*/7.0,
                           mask, /*blockSize=*/7);
+  m->features_asked = static_cast<int>(p0.size());
   if (p0.empty()) return;
 
   const cv::Size window(o.lk_window_px, o.lk_window_px);
@@ -220,6 +278,34 @@ void measure_lucas_kanade(const SlipOptions& o, const cv::Mat& g0, const cv::Mat
   }
 }
 
+// 1 - mean |g0 - g1 warped back by `flow`| / mean |g0 - g1| over `region`; 1 when the images
+// differ by less than min_difference grey levels on average (nothing moved).
+double explained_fraction(const cv::Mat& g0, const cv::Mat& g1, const cv::Mat& flow,
+                          const cv::Rect& region, double min_difference) {
+  cv::Mat a, b, diff;
+  g0(region).convertTo(a, CV_32F);
+  g1(region).convertTo(b, CV_32F);
+  cv::absdiff(a, b, diff);
+  const double still = cv::mean(diff)[0];
+  if (still < min_difference) return 1.0;
+  cv::Mat map(region.size(), CV_32FC2);
+  for (int y = 0; y < region.height; ++y) {
+    const cv::Point2f* f = flow.ptr<cv::Point2f>(region.y + y);
+    cv::Point2f* m = map.ptr<cv::Point2f>(y);
+    for (int x = 0; x < region.width; ++x) {
+      const cv::Point2f d = f[region.x + x];
+      m[x] = std::isfinite(d.x) && std::isfinite(d.y)
+                 ? cv::Point2f(region.x + x + d.x, region.y + y + d.y)
+                 : cv::Point2f(-1e6f, -1e6f);  // outside: the border value below
+    }
+  }
+  cv::Mat g1f, warped;
+  g1.convertTo(g1f, CV_32F);
+  cv::remap(g1f, warped, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  cv::absdiff(a, warped, diff);
+  return std::clamp(1.0 - cv::mean(diff)[0] / still, 0.0, 1.0);
+}
+
 void aggregate_dense(const SlipOptions& o, const cv::Mat& flow, const cv::Rect& region,
                      AngularAggregate* aggregate, SlipMeasurement* m) {
   // Sample centres of the step cells so the grid sits symmetrically in the region.
@@ -228,6 +314,7 @@ void aggregate_dense(const SlipOptions& o, const cv::Mat& flow, const cv::Rect& 
     const cv::Point2f* row = flow.ptr<cv::Point2f>(y);
     for (int x = region.x + step / 2; x < region.x + region.width; x += step) {
       const cv::Point2f f = row[x];
+      ++m->features_asked;
       if (!std::isfinite(f.x) || !std::isfinite(f.y)) continue;
       aggregate->add(x, y, f.x, f.y);
     }
@@ -257,11 +344,13 @@ SlipMeasurement measure_grey(const SlipOptions& o, cv::DISOpticalFlow* dis, cons
   switch (o.method) {
     case FlowMethod::kLucasKanade:
       measure_lucas_kanade(o, g0, g1, region, &aggregate, &m);
+      m.explained = 1.0;
       break;
     case FlowMethod::kDis: {
       cv::Mat flow;
       dis->calc(g0, g1, flow);
       aggregate_dense(o, flow, region, &aggregate, &m);
+      m.explained = explained_fraction(g0, g1, flow, region, o.explained_min_difference);
       break;
     }
     case FlowMethod::kFarneback: {
@@ -278,10 +367,19 @@ SlipMeasurement measure_grey(const SlipOptions& o, cv::DISOpticalFlow* dis, cons
       cv::calcOpticalFlowFarneback(g0, g1, flow, kPyramidScale, levels, /*winsize=*/31,
                                    /*iterations=*/5, /*poly_n=*/7, /*poly_sigma=*/1.5, /*flags=*/0);
       aggregate_dense(o, flow, region, &aggregate, &m);
+      m.explained = explained_fraction(g0, g1, flow, region, o.explained_min_difference);
       break;
     }
   }
-  aggregate.finish(m.dt_s, &m);
+  aggregate.finish(o, m.dt_s, &m);
+  m.texture_fraction = textured_fraction_grey(g0, region, o.texture_cell_px, o.texture_min_sd);
+  if (m.valid()) {
+    m.support = o.method == FlowMethod::kLucasKanade
+                    ? std::min(1.0, static_cast<double>(m.vectors_used) /
+                                        static_cast<double>(o.lk_features_for_full_support))
+                    : static_cast<double>(m.vectors_used) / std::max(1, m.features_asked);
+    m.confidence = std::clamp(m.texture_fraction * m.support * m.agreement * m.explained, 0.0, 1.0);
+  }
   return m;
 }
 

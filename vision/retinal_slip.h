@@ -54,6 +54,23 @@ struct SlipOptions {
   int dense_sample_step_px = 4;
   // Spacing of the dense flow vectors returned for drawing.
   int dense_draw_step_px = 16;
+
+  // Confidence (SlipMeasurement::confidence). The image offers texture where a cell of
+  // texture_cell_px x texture_cell_px pixels of the earlier frame's grey image (about the LK
+  // window) has a standard deviation of texture_min_sd grey levels or more. Measured on the
+  // MuJoCo eye at 320x240 (`vorbench flowcheck --sensor --texture ...`): the default noise 1.00
+  // of the cells, the coarse 0.95, the faint (one grey level) 0.01, the uniform 0.
+  int texture_cell_px = 16;
+  double texture_min_sd = 1.0;
+  // A vector agrees with the median when each angular component lies within this many pixels'
+  // angle plus this fraction of the median's magnitude of the median's.
+  double agreement_tolerance_px = 1.0;
+  double agreement_tolerance_fraction = 0.2;
+  // Dense methods: a frame difference (mean |later - earlier| over the central region) below
+  // this many grey levels shows no motion to explain (explained = 1).
+  double explained_min_difference = 0.5;
+  // LK: this many kept features (forward-backward agreed) give full support; fewer scale it down.
+  int lk_features_for_full_support = 75;
 };
 
 // One flow vector: start (x_px, y_px) in the earlier frame, displacement (dx_px, dy_px) to the
@@ -71,6 +88,21 @@ struct SlipMeasurement {
   double horizontal_deg_s = 0.0;
   double vertical_deg_s = 0.0;
   int vectors_used = 0;  // flow vectors in the median
+  // How far the frame's slip can be trusted, in [0, 1], from what the image offers (0 when not
+  // valid()): texture_fraction x support x agreement x explained.
+  double confidence = 0.0;
+  // Fraction of the central region's cells with texture (SlipOptions::texture_min_sd).
+  double texture_fraction = 0.0;
+  // LK: kept features / lk_features_for_full_support (at most 1); dense: finite samples / samples.
+  double support = 0.0;
+  // Fraction of the vectors in the median that agree with it (SlipOptions::agreement_*).
+  double agreement = 0.0;
+  // Dense methods: the part of the frame difference the flow explains, 1 - mean |earlier -
+  // later warped back by the flow| / mean |earlier - later| over the central region, in [0, 1]
+  // (a flow stuck at zero on a moving image explains nothing); LK: 1 (its forward-backward check
+  // drops the vectors that do not explain the image).
+  double explained = 0.0;
+  int features_asked = 0;  // LK: features found to track; dense: samples in the region
   // Vectors for drawing: every tracked feature (LK) or a grid (dense), central region only.
   std::vector<FlowVector> flow;
 
@@ -107,6 +139,12 @@ class RetinalSlipEstimator {
   SlipOptions options_;
   std::unique_ptr<State> state_;
 };
+
+// Fraction of the centred region (central_fraction of width and height) covered by cells of
+// cell_px x cell_px pixels whose grey standard deviation is min_sd grey levels or more: the part
+// of the image where the flow finds texture. Same errors as check_camera_frame.
+double textured_fraction(const CameraFrame& frame, double central_fraction, int cell_px,
+                         double min_sd);
 
 // Throws std::invalid_argument (message names `what`, the field and the fix) unless `frame` is a
 // usable image: positive size, rgb.size() == width * height * 3, positive focal lengths.
