@@ -333,7 +333,9 @@ void print_flow_sensor(const std::vector<FlowSensorReport>& reports, std::ostrea
       << std::setw(6) << "fps" << std::setw(12) << "expected_ms" << std::setw(9) << "step_ms"
       << std::setw(14) << "step_min_max" << std::setw(13) << "sine_lag_ms" << std::setw(15)
       << "sine_expected" << std::setw(8) << "gain" << std::setw(12) << "bias_deg_s" << std::setw(13)
-      << "noise_deg_s" << std::setw(8) << "frames"
+      << "noise_deg_s" << std::setw(8) << "frames" << std::setw(9) << "texture" << std::setw(8)
+      << "valid" << std::setw(9) << "vectors" << std::setw(11) << "confidence" << std::setw(13)
+      << "moving_conf"
       << "\n";
   out << std::fixed;
   for (const FlowSensorReport& r : reports) {
