@@ -32,7 +32,7 @@ def main():
     rows = {}
     for line in p.stdout.splitlines():
         f = line.split()
-        if len(f) == 12 and f[0] == "lk":
+        if len(f) == 17 and f[0] == "lk":
             lo, hi = (float(x) for x in f[5].split("-"))
             rows[float(f[2])] = dict(step=float(f[4]), lo=lo, hi=hi, sine=float(f[6]),
                                      gain=float(f[8]))

@@ -221,6 +221,63 @@ TEST(RetinalSlip, TexturelessImageGivesNoMeasurementNotANumber) {
   EXPECT_TRUE(std::isnan(m.vertical_deg_s));
 }
 
+// Confidence: near 1 where the image offers texture and the vectors agree (the ray-cast noise
+// plane turning at 90 deg/s), 0 on a uniform image, where LK finds nothing and the dense methods
+// return a valid but blind zero.
+TEST(RetinalSlip, ConfidenceIsHighOnTextureAndZeroOnAUniformImage) {
+  const SyntheticSequence& s = head_sequence(Plane::kHorizontal, 90.0, false, Eyes::kFixedToHead);
+  CameraFrame blank = still_frame(0.0);
+  std::fill(blank.rgb.begin(), blank.rgb.end(), 100);
+  CameraFrame blank_later = blank;
+  blank_later.t_s = 1.0 / kFps;
+  for (FlowMethod method : all_flow_methods()) {
+    SlipOptions options;
+    options.method = method;
+    RetinalSlipEstimator estimator(options);
+    for (std::size_t i : {3u, 8u, 14u}) {
+      const SlipMeasurement m = estimator.measure(s.frames[i - 1], s.frames[i]);
+      ASSERT_TRUE(m.valid()) << flow_method_name(method);
+      EXPECT_GT(m.confidence, 0.85) << flow_method_name(method) << " frame " << i;
+      EXPECT_LE(m.confidence, 1.0);
+      EXPECT_DOUBLE_EQ(m.texture_fraction, 1.0) << flow_method_name(method);
+      EXPECT_GT(m.agreement, 0.9) << flow_method_name(method);
+    }
+    const SlipMeasurement still = estimator.measure(still_frame(0.0), still_frame(1.0 / kFps));
+    EXPECT_GT(still.confidence, 0.85) << flow_method_name(method) << ": at rest";
+    const SlipMeasurement blind = estimator.measure(blank, blank_later);
+    EXPECT_EQ(blind.confidence, 0.0) << flow_method_name(method);
+    EXPECT_EQ(blind.texture_fraction, 0.0) << flow_method_name(method);
+  }
+}
+
+// A dense flow that reads zero on a moving image explains none of the frame difference: the
+// frames of a fast turn far apart in time, handed over as consecutive ones.
+TEST(RetinalSlip, ConfidenceFallsWhenTheFramesDoNotMatchTheirFlow) {
+  const SyntheticSequence& s = head_sequence(Plane::kHorizontal, 150.0, false, Eyes::kFixedToHead);
+  for (FlowMethod method : all_flow_methods()) {
+    SlipOptions options;
+    options.method = method;
+    RetinalSlipEstimator estimator(options);
+    // Frames half a period apart of a 150 deg/s turn: a jump of tens of degrees, past what any
+    // method tracks (LK keeps few forward-backward agreed vectors, the dense ones explain little).
+    CameraFrame later = s.frames[15];
+    later.t_s = s.frames[1].t_s + 1.0 / kFps;
+    const SlipMeasurement m = estimator.measure(s.frames[1], later);
+    EXPECT_LT(m.confidence, 0.5) << flow_method_name(method);
+  }
+}
+
+TEST(RetinalSlip, TexturedFractionFollowsTheTexturedPartOfTheImage) {
+  CameraFrame f = still_frame(0.0);
+  // Uniform right half: the central 80 % region spans x 32..287, the texture ends at x 160.
+  for (int y = 0; y < f.height; ++y)
+    for (int x = f.width / 2; x < f.width; ++x)
+      for (int c = 0; c < 3; ++c) f.rgb[(static_cast<std::size_t>(y) * f.width + x) * 3 + c] = 90;
+  EXPECT_NEAR(textured_fraction(f, 0.8, 4, 2.0), (160.0 - 32.0) / 256.0, 4.0 / 256.0);
+  EXPECT_GT(textured_fraction(still_frame(0.0), 0.8, 4, 2.0), 0.99);
+  EXPECT_THROW(textured_fraction(f, 0.0, 4, 2.0), std::invalid_argument);
+}
+
 TEST(RetinalSlip, RejectsBadFramesWithClearErrors) {
   RetinalSlipEstimator estimator;
   const CameraFrame a = still_frame(0.0);
