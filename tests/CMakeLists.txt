@@ -53,6 +53,16 @@ add_test(NAME flow_latency
 # Mesa's OSMesa never frees its framebuffer records (sim/lsan_osmesa.supp): the sanitizer build.
 set_tests_properties(flow_latency PROPERTIES LABELS unit TIMEOUT 600
   ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/sim/lsan_osmesa.supp")
+# The flow against the target's texture and the eye's view over the gaze range: `vorbench
+# flowcheck --coverage` against the target's geometry and the camera's field of view, and
+# `--sensor --texture noise,uniform` (tests/flow_texture_coverage_test.py).
+if(TARGET vorbench_models)
+add_test(NAME flow_texture_coverage
+         COMMAND python3 ${CMAKE_SOURCE_DIR}/tests/flow_texture_coverage_test.py
+                 $<TARGET_FILE:vorbench>)
+set_tests_properties(flow_texture_coverage PROPERTIES LABELS unit TIMEOUT 900
+  ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/sim/lsan_osmesa.supp")
+endif()
 endif()
 
 # The official iCub head (robotology icub-models, found through VORBENCH_ICUB_MODELS; not part of

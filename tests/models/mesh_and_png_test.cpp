@@ -3,10 +3,13 @@
 // noise texture is reproducible and textured.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "models/mesh_generator.h"
@@ -98,6 +101,39 @@ TEST(NoiseTexture, SeededTexturedAndReproducible) {
   for (std::size_t i = 0; i + 1 < n; ++i) neighbour += std::abs(a[3 * i] - a[3 * i + 3]);
   EXPECT_GT(std::sqrt(var / static_cast<double>(n)), 25.0);
   EXPECT_GT(neighbour / static_cast<double>(n), 1.0);
+}
+
+// The texture kinds: the default kind is the default texture, byte for byte; the contrast scales
+// the luminance's spread (sd ~ 51 grey levels at contrast 1: 0.2 x 255), and 0 is flat grey.
+TEST(NoiseTexture, KindsScaleTheContrastAndTheDefaultKeepsItsBytes) {
+  NoiseTextureOptions o;
+  o.width_px = 300;
+  o.height_px = 200;
+  auto sd_of = [](const std::vector<std::uint8_t>& rgb) {
+    double mean = 0, var = 0;
+    const std::size_t n = rgb.size() / 3;
+    for (std::size_t i = 0; i < n; ++i) mean += rgb[3 * i];
+    mean /= static_cast<double>(n);
+    for (std::size_t i = 0; i < n; ++i) var += (rgb[3 * i] - mean) * (rgb[3 * i] - mean);
+    return std::sqrt(var / static_cast<double>(n));
+  };
+  EXPECT_EQ(make_noise_texture(with_texture_kind(o, find_texture_kind("noise"))),
+            make_noise_texture(o));
+  EXPECT_EQ(std::string(texture_kinds().front().name), "noise");
+  const double full = sd_of(make_noise_texture(o));
+  const double coarse =
+      sd_of(make_noise_texture(with_texture_kind(o, find_texture_kind("coarse"))));
+  const double faint = sd_of(make_noise_texture(with_texture_kind(o, find_texture_kind("faint"))));
+  EXPECT_NEAR(coarse / full, 0.25, 0.05);
+  EXPECT_LT(faint, 2.0);
+  const auto flat = make_noise_texture(with_texture_kind(o, find_texture_kind("uniform")));
+  EXPECT_TRUE(std::all_of(flat.begin(), flat.end(), [](std::uint8_t v) { return v == 128; }));
+  try {
+    find_texture_kind("checker");
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("noise, coarse, faint, uniform"), std::string::npos);
+  }
 }
 
 }  // namespace
