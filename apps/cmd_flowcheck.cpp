@@ -328,10 +328,14 @@ void run_gaze_coverage(const FlowCheckArgs& a) {
         "--coverage-step must be 0.1 to 10 deg. Fix: e.g. --coverage-step 1");
   if (a.trace_plane != "horizontal" && a.trace_plane != "vertical")
     throw std::invalid_argument("--trace-plane must be horizontal or vertical, not '" +
-                                a.trace_plane + "'");
+                                a.trace_plane + "'. Fix: give the run's plane (its summary.json)");
   std::pair<double, double> excursion{std::nan(""), std::nan("")};
   if (!a.trace.empty()) excursion = trace_excursions(a.trace);  // bad input before the renders
   const std::vector<std::string> textures = parse_textures(a.textures);
+  if (textures.size() != 1)
+    throw std::invalid_argument("--coverage sweeps one texture, --texture " + a.textures +
+                                " names " + std::to_string(textures.size()) +
+                                ". Fix: e.g. --texture noise");
   const std::string texture = textures.front();
   FlowCheckArgs box_args = a, front_args = a;
   std::unique_ptr<VariantModel> box_model;
@@ -398,6 +402,9 @@ void run_gaze_coverage(const FlowCheckArgs& a) {
 
 void run_flowcheck(const FlowCheckArgs& a) {
   namespace vision = vorbench::vision;
+  if (a.coverage && a.sensor)
+    throw std::invalid_argument(
+        "--coverage and --sensor are two measurements. Fix: run flowcheck once with each");
   if (a.coverage) {
     run_gaze_coverage(a);
     return;
