@@ -300,6 +300,8 @@ std::pair<double, double> trace_excursions(const std::string& path) {
   if (t.size() < 2)
     throw std::invalid_argument("--trace " + path +
                                 ": fewer than 2 rows. Fix: give a run's trace_last.csv");
+  // The head's position: the velocity's integral about its mean (engine/head_motion.h's
+  // sinusoid sits at -A cos(2 pi f t), zero-mean over the trial's whole periods).
   std::vector<double> head(t.size(), 0.0);
   double mean = 0.0;
   for (std::size_t i = 1; i < t.size(); ++i) {
