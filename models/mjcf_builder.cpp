@@ -30,6 +30,15 @@
 namespace vorbench::models {
 namespace {
 
+// The options' texture kind; ModelError naming the choices when there is none of that name.
+const TextureKind& texture_kind_of(const ModelBuildOptions& o) {
+  try {
+    return find_texture_kind(o.texture_kind);
+  } catch (const std::invalid_argument& e) {
+    throw ModelError(std::string("models: texture_kind: ") + e.what());
+  }
+}
+
 namespace fs = std::filesystem;
 
 // Deterministic number text: 10 significant digits, no negative zero.
@@ -859,12 +868,7 @@ ModelBuildResult Builder::build() {
     write_file_atomically(path, mesh_to_stl(asset, o_.urdf_path + ": mesh '" + name + "'"));
     result.files_written.push_back(path);
   }
-  const TextureKind* kind = nullptr;
-  try {
-    kind = &find_texture_kind(o_.texture_kind);
-  } catch (const std::invalid_argument& e) {
-    throw ModelError(std::string("models: texture_kind: ") + e.what());
-  }
+  const TextureKind* kind = &texture_kind_of(o_);
   NoiseTextureOptions tex;
   tex.width_px = o_.texture_width_px;
   tex.height_px = o_.texture_height_px;
@@ -1046,6 +1050,7 @@ ModelBuildResult Builder::build() {
 
 ModelBuildResult build_mjcf(const ModelBuildOptions& options) {
   if (options.out_dir.empty()) throw ModelError("models: no output folder given");
+  texture_kind_of(options);
   if (!(options.eye_fovy_deg > 1 && options.eye_fovy_deg < 170)) {
     throw ModelError("models: eye camera fovy " + num(options.eye_fovy_deg) +
                      " deg is outside 1..170 deg");
@@ -1059,6 +1064,7 @@ ModelBuildResult build_mjcf(const ModelBuildOptions& options) {
 }
 
 ModelBuildResult build_icub_head_model(const std::string& source_dir, ModelBuildOptions options) {
+  texture_kind_of(options);  // before the meshes are written
   const bool own = options.urdf_path.empty();
   if (own) options.urdf_path = (fs::path(source_dir) / "models" / "icub_head.urdf").string();
   if (own && options.package_root.empty()) {

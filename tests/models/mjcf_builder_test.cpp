@@ -102,6 +102,36 @@ TEST_F(Builder, TextureSeedChangesOnlyTheTexture) {
   EXPECT_EQ(read_all(a.mjcf_path), read_all(b.mjcf_path));
 }
 
+// A texture kind changes the texture, not the MJCF; a flat surround keeps the front plane's texture
+// and drops the surround's; an unknown kind is refused naming the choices.
+TEST_F(Builder, TextureKindAndFlatSurround) {
+  auto coarse = options("coarse");
+  coarse.texture_kind = "coarse";
+  auto front = options("front");
+  front.textured_surround = false;
+  const auto a = build_icub_head_model(VORBENCH_SOURCE_DIR, options("noise"));
+  const auto b = build_icub_head_model(VORBENCH_SOURCE_DIR, coarse);
+  const auto c = build_icub_head_model(VORBENCH_SOURCE_DIR, front);
+  EXPECT_NE(read_all(dir_ / "noise/textures/target_noise.png"),
+            read_all(dir_ / "coarse/textures/target_noise.png"));
+  EXPECT_EQ(read_all(a.mjcf_path), read_all(b.mjcf_path));
+  const std::string textured = read_all(a.mjcf_path), flat = read_all(c.mjcf_path);
+  const std::string surround = "<material name=\"target_surround\" texture=\"target_noise\"";
+  EXPECT_NE(textured.find(surround), std::string::npos);
+  EXPECT_EQ(flat.find(surround), std::string::npos);
+  EXPECT_NE(flat.find("<material name=\"target_surround\" rgba="), std::string::npos);
+  EXPECT_NE(flat.find("<material name=\"target\" texture=\"target_noise\""), std::string::npos);
+  auto bad = options("bad");
+  bad.texture_kind = "checker";
+  try {
+    build_icub_head_model(VORBENCH_SOURCE_DIR, bad);
+    ADD_FAILURE() << "the builder accepted texture_kind checker";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("texture_kind"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("noise, coarse, faint, uniform"), std::string::npos);
+  }
+}
+
 TEST_F(Builder, MissingMeshNamesLinkAndFile) {
   const std::string e = error_of(edited("meshes/iris.obj", "meshes/no_such_iris.obj"));
   EXPECT_NE(e.find("edited.urdf"), std::string::npos) << e;
