@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include <Eigen/Core>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -220,6 +221,19 @@ void run_flow_sensor(const FlowCheckArgs& a) {
         "--texture builds variants of the project's model; it cannot vary --model " + a.model +
         ". Fix: drop --model, or drop --texture");
   std::vector<vision::FlowSensorReport> reports;
+  const std::size_t cases = textures.size() * rates.size() * sizes.size() * methods.size();
+  const auto start = std::chrono::steady_clock::now();
+  // Each case after it ends: the cases so far give the time per case (a larger image or a
+  // higher rate takes longer, so the estimate is rough until the grid has been sampled).
+  auto progress = [&](const vision::FlowSensorOptions& o) {
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const std::size_t done = reports.size();
+    std::cerr << "flowcheck --sensor: case " << done << " of " << cases << " ("
+              << vision::flow_method_name(o.method) << " " << o.width << "x" << o.height << " "
+              << o.fps << " fps " << o.texture << ") done, " << std::lround(elapsed) << " s, about "
+              << std::lround(elapsed * (cases - done) / done) << " s left\n";
+  };
   for (const std::string& texture : textures) {
     std::unique_ptr<VariantModel> variant;
     if (texture != "noise") variant = std::make_unique<VariantModel>(texture, true);
@@ -242,6 +256,7 @@ void run_flow_sensor(const FlowCheckArgs& a) {
           o.texture = texture;
           reports.push_back(
               vision::measure_flow_sensor(backend, probe, plane_point, plane_normal, o));
+          progress(o);
         }
       }
     }
@@ -369,6 +384,17 @@ void run_gaze_coverage(const FlowCheckArgs& a) {
   vision::GazeCoverageOptions o;
   o.step_deg = a.coverage_step_deg;
   o.frame_period_s = box.frame_period_s();
+  const auto start = std::chrono::steady_clock::now();
+  double next_report = 0.1;
+  o.progress = [&](double done, double total) {
+    if (!(done >= next_report * total) || done <= 0.0) return;
+    next_report = std::floor(10.0 * done / total) / 10.0 + 0.1;
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::cerr << "flowcheck --coverage: " << std::lround(100.0 * done / total) << " % of " << total
+              << " deg of gaze, " << std::lround(elapsed) << " s, about "
+              << std::lround(elapsed * (total - done) / done) << " s left\n";
+  };
   const vision::GazeCoverageReport report =
       vision::measure_gaze_coverage(renderer(box), renderer(front), o);
   std::cout << "flowcheck --coverage: " << width << "x" << height << ", fovy " << a.fovy_deg

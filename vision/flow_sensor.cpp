@@ -431,6 +431,12 @@ GazeCoverageReport measure_gaze_coverage(const PosedEyeRenderer& textured_box,
   }
   GazeCoverageReport report;
   report.options = o;
+  // Every direction's reach, eyes alone and with the neck.
+  const double total_deg = 2.0 * o.eye_version_max_deg +
+                           2.0 * (o.neck_yaw_max_deg + o.eye_version_max_deg) +
+                           2.0 * (o.eye_tilt_max_deg - o.eye_tilt_min_deg) +
+                           (o.neck_pitch_max_deg - o.neck_pitch_min_deg);
+  double done_deg = 0.0;
   for (Plane plane : {Plane::kHorizontal, Plane::kVertical}) {
     const bool horizontal = plane == Plane::kHorizontal;
     for (bool with_neck : {false, true}) {
@@ -491,6 +497,8 @@ GazeCoverageReport measure_gaze_coverage(const PosedEyeRenderer& textured_box,
             drop.target_deg = g;
           if (std::isnan(drop.box_deg) && s.box_coverage < o.covered_fraction) drop.box_deg = g;
           report.samples.push_back(s);
+          if (i > 0) done_deg += o.step_deg;
+          if (o.progress) o.progress(std::min(done_deg, total_deg), total_deg);
         }
         report.drops.push_back(drop);
       }

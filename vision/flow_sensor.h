@@ -131,6 +131,8 @@ struct GazeCoverageOptions {
   // of the region is a strip ~2.6 px wide at 320 px (~0.6 deg of gaze).
   double covered_fraction = 0.99;
   FlowMethod method = FlowMethod::kLucasKanade;
+  // Called after each gaze with the degrees of gaze swept so far and in all (for progress).
+  std::function<void(double done_deg, double total_deg)> progress;
 };
 
 struct GazeCoverageSample {
