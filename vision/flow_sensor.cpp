@@ -389,20 +389,21 @@ struct GazeFlow {
 };
 
 // The flow between the eye's images at joints a and b (frame_period_s apart) against the
-// commanded turn of the plane's gaze.
+// commanded turn of the plane's gaze; `second` receives the image at b.
 GazeFlow gaze_flow(const PosedEyeRenderer& render, const std::array<double, 6>& a,
                    const std::array<double, 6>& b, Plane plane, const GazeCoverageOptions& o,
-                   CameraFrame* first) {
-  *first = render(a);
-  CameraFrame second = render(b);
+                   CameraFrame* second_out) {
+  CameraFrame first = render(a);
+  CameraFrame& second = *second_out;
+  second = render(b);
   // Posing does not advance time: the pair is stamped one frame period apart.
-  first->t_s = 0.0;
+  first.t_s = 0.0;
   second.t_s = o.frame_period_s;
   SlipOptions so;
   so.method = o.method;
   so.central_fraction = o.central_fraction;
   RetinalSlipEstimator estimator(so);
-  const SlipMeasurement m = estimator.measure(*first, second);
+  const SlipMeasurement m = estimator.measure(first, second);
   GazeFlow g;
   g.vectors = m.vectors_used;
   g.confidence = m.confidence;
@@ -478,13 +479,11 @@ GazeCoverageReport measure_gaze_coverage(const PosedEyeRenderer& textured_box,
           s.gaze_deg = direction * g;
           s.neck_deg = b[horizontal ? 2 : 0];
           s.eye_deg = b[horizontal ? 4 : 3];
-          CameraFrame frame;
-          const GazeFlow box = gaze_flow(textured_box, a, b, plane, o, &frame);
-          s.box_coverage =
-              textured_fraction(textured_box(b), o.central_fraction, o.cell_px, o.min_sd);
-          const GazeFlow target = gaze_flow(target_only, a, b, plane, o, &frame);
-          s.target_coverage =
-              textured_fraction(target_only(b), o.central_fraction, o.cell_px, o.min_sd);
+          CameraFrame at_b;  // the image at the sample's gaze
+          const GazeFlow box = gaze_flow(textured_box, a, b, plane, o, &at_b);
+          s.box_coverage = textured_fraction(at_b, o.central_fraction, o.cell_px, o.min_sd);
+          const GazeFlow target = gaze_flow(target_only, a, b, plane, o, &at_b);
+          s.target_coverage = textured_fraction(at_b, o.central_fraction, o.cell_px, o.min_sd);
           s.box_vectors = box.vectors;
           s.box_confidence = box.confidence;
           s.box_valid = box.valid;

@@ -108,7 +108,8 @@ void print_flow_sensor(const std::vector<FlowSensorReport>& reports, std::ostrea
 // everywhere (front plane and surround) and once in the same model with a flat grey surround
 // (only the front plane textured): the textured fraction of the image's central region in each
 // (textured_fraction) and the flow between two frames `probe_deg` apart.
-// Poses the head (HeadState convention: neck pitch, roll, yaw, eyes tilt, version, vergence;
+//
+// A renderer poses the head (HeadState convention: neck pitch, roll, yaw, eyes tilt, version, vergence;
 // degrees) and returns the left eye's image.
 using PosedEyeRenderer = std::function<CameraFrame(const std::array<double, 6>& joints_deg)>;
 
@@ -153,10 +154,11 @@ struct GazeCoverageSample {
 struct GazeCoverageDrop {
   Plane plane = Plane::kHorizontal;
   bool with_neck = false;
-  int direction = 1;        // +1: right / up, -1: left / down
-  double reach_deg = 0.0;   // the farthest gaze of the sweep in that direction
-  double target_deg = 0.0;  // first |gaze| at which target_coverage < 1; NaN: none in reach
-  double box_deg = 0.0;     // first |gaze| at which box_coverage < 1; NaN: none in reach
+  int direction = 1;       // +1: right / up, -1: left / down
+  double reach_deg = 0.0;  // the farthest gaze of the sweep in that direction
+  // First |gaze| at which target_coverage (box_coverage) < covered_fraction; NaN: none in reach.
+  double target_deg = 0.0;
+  double box_deg = 0.0;
 };
 
 struct GazeCoverageReport {
