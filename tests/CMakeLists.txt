@@ -60,6 +60,16 @@ add_test(NAME flow_taught
                  ${CMAKE_CURRENT_BINARY_DIR}/flow_taught)
 set_tests_properties(flow_taught PROPERTIES LABELS unit TIMEOUT 900
   ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/sim/lsan_osmesa.supp")
+# The flow against the target's texture and the eye's view over the gaze range: `vorbench
+# flowcheck --coverage` against the target's geometry and the camera's field of view, and
+# `--sensor --texture noise,uniform` (tests/flow_texture_coverage_test.py).
+if(TARGET vorbench_models)
+add_test(NAME flow_texture_coverage
+         COMMAND python3 ${CMAKE_SOURCE_DIR}/tests/flow_texture_coverage_test.py
+                 $<TARGET_FILE:vorbench>)
+set_tests_properties(flow_texture_coverage PROPERTIES LABELS unit TIMEOUT 900
+  ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/sim/lsan_osmesa.supp")
+endif()
 endif()
 
 # The official iCub head (robotology icub-models, found through VORBENCH_ICUB_MODELS; not part of
