@@ -38,6 +38,7 @@ struct CliRunOptions {
   bool video = false;
   std::vector<int> video_trials;
   std::string error_source = "encoder", flow_method = "lk";
+  double flow_min_confidence = 0.5;
   int live_port = -1;  // -1: no live view
   std::string live_host = "127.0.0.1";
   double live_linger_s = 0;
@@ -128,6 +129,10 @@ void add_run_options(CLI::App* cmd, CliRunOptions* o) {
       ->check(CLI::IsMember({"encoder", "flow"}));
   cmd->add_option("--flow-method", o->flow_method, "lk (default), dis or farneback")
       ->check(CLI::IsMember({"lk", "dis", "farneback"}));
+  cmd->add_option("--flow-min-confidence", o->flow_min_confidence,
+                  "--error-source flow: a camera frame whose flow confidence is below this "
+                  "teaches nothing (default 0.5; 0 teaches from every valid frame)")
+      ->check(CLI::Range(0.0, 1.0));
 }
 
 RunOptions to_run_options(const CliRunOptions& c, const std::string& scenario) {
@@ -148,6 +153,7 @@ RunOptions to_run_options(const CliRunOptions& c, const std::string& scenario) {
   r.video_trials = c.video_trials;
   r.error_source = c.error_source;
   r.flow_method = c.flow_method;
+  r.flow_min_confidence = c.flow_min_confidence;
   r.save_state = c.save_state;
   r.load_state = c.load_state;
   if (!c.yarp_server.empty()) r.backend_options["yarp_server"] = c.yarp_server;

@@ -74,6 +74,7 @@ class RunVision {
   bool active() const { return false; }
   double on_step(long long, int, const HeadState&, double slip, bool) { return slip; }
   double slip_latency_ms() const { return 0.0; }
+  std::string teaching_warning() const { return ""; }
   void finish() {}
   const std::vector<double>& slips() const { return none_; }
   std::string write_movie(const std::string&, const std::vector<TrialSummary>&) const { return ""; }
@@ -339,6 +340,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
     vo.video_trials = o.video_trials;
     vo.error_source = o.error_source;
     vo.flow_method = o.flow_method;
+    vo.min_confidence = o.flow_min_confidence;
     vo.camera_fps = o.camera_fps;
     vo.plane = sc.plane;
     vo.trials = sc.trials;
@@ -350,8 +352,7 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
 #endif
     loop.set_slip_latency_ms(vision.slip_latency_ms());
     if (vision.active())
-      loop.slip_hook = [&vision, &loop](long long k, int trial, const HeadState& st,
-                                        double slip) {
+      loop.slip_hook = [&vision, &loop](long long k, int trial, const HeadState& st, double slip) {
         return vision.on_step(k, trial, st, slip, loop.quick_phase_marked());
       };
     const std::vector<double>* slips = vision.active() ? &vision.slips() : nullptr;
@@ -416,6 +417,8 @@ RunResult run_scenario(const RunOptions& o, const ProgressFn& progress) {
       summary.rtgap_ms = loop.effective_supervisor().rtgap_ms;
       result.warning = realtime_behind_warning(pct);
     }
+    if (const std::string w = vision.teaching_warning(); !w.empty())
+      result.warning += (result.warning.empty() ? "" : "; ") + w;
     if (slips) summary.slip_flow_deg_s = SlipFlow{result.slip_flow_first, result.slip_flow_last};
     summary.error_source = o.error_source;
     files->finish(summary);

@@ -62,6 +62,7 @@ struct RunOptions {
   std::vector<int> video_trials;
   std::string error_source = "encoder";  // encoder | flow
   std::string flow_method = "lk";        // lk | dis | farneback
+  double flow_min_confidence = 0.5;      // RunVisionOptions::min_confidence
   double camera_fps = 30.0;
   // The learned state (engine/state_io.h): save_state writes state_end.bin into the run directory
   // after the last trial; load_state (a state file, or a run directory holding state_end.bin)

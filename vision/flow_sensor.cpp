@@ -99,6 +99,9 @@ Trace record(HeadBackend& backend, const CameraPoseProbe& camera_pose,
   vo.plane = o.plane;
   vo.trials = 1;
   vo.step_s = o.loop_step_s;
+  // The flow as it is, whatever its confidence (a run's --flow-min-confidence gate would hide
+  // the frames it cannot trust; the table shows their confidence beside them instead).
+  vo.min_confidence = 0.0;
   RunVision vision(vo, recorder);
   HeadState state = recorder.start(motion);
   CameraPose previous = camera_pose();
@@ -274,7 +277,7 @@ FlowSensorReport measure_flow_sensor(HeadBackend& backend, const CameraPoseProbe
       r.step_latencies_ms.push_back(1e3 * (t_loop - t_true));
   }
   if (r.flow_blind) {
-    // The loop got the encoders' slip: nothing here measures the flow.
+    // The loop got no slip on most frames: nothing here measures the flow.
     const double nan = std::nan("");
     r.step_latencies_ms.clear();
     r.step_latency_ms = r.step_latency_min_ms = r.step_latency_max_ms = nan;
@@ -361,8 +364,8 @@ void print_flow_sensor(const std::vector<FlowSensorReport>& reports, std::ostrea
     if (r.flow_blind) {
       out << "flow blind: method " << flow_method_name(r.options.method) << " texture "
           << r.options.texture << ": " << r.valid_frames << " of " << r.frames
-          << " frames had a valid flow; the run's pipeline hands the loop the encoder slip "
-             "then, so latency, gain, bias and noise are not the flow's (nan)\n";
+          << " frames had a valid flow; the run's pipeline hands the loop no slip on the others "
+             "(they teach nothing), so latency, gain, bias and noise are not measured (nan)\n";
     }
   }
   for (const FlowSensorReport& r : reports) {

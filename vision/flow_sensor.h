@@ -83,9 +83,9 @@ struct FlowSensorReport {
   // The mean confidence over the frames whose true slip is half the step velocity or more (a
   // flow stuck at zero is consistent on the frames at rest).
   double moving_confidence = 0.0;
-  // Without a valid flow the run's pipeline hands the loop the encoder slip (RunVision): when
-  // fewer than half of the frames are valid, the latency, gain, bias and noise above are NaN
-  // (they would measure the encoders, not the flow).
+  // Without a valid flow the run's pipeline hands the loop no slip (RunVision): when fewer than
+  // half of the frames are valid, the latency, gain, bias and noise above are NaN (too little
+  // of the flow to measure).
   bool flow_blind = false;
 };
 

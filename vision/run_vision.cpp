@@ -63,8 +63,19 @@ double RunVision::on_step(long long k, int trial, const HeadState& st, double en
                              "' has no eye camera: --flow-every, --video and --error-source "
                              "flow need --backend sim (or a robot with cameras)");
   const auto m = meter_.add(eye_);
-  // Held until the next frame; a frame whose flow found nothing to track teaches nothing.
-  held_ = m && m->valid() && !marked_since_frame_ ? m->slip_deg_s(plane_) : NAN;
+  // Held until the next frame. A frame whose flow cannot be trusted (nothing to track, or too
+  // little texture, support or agreement: the confidence) teaches nothing, and neither does one
+  // whose frame pair spans a quick phase (saccadic suppression: its flow is the saccade's).
+  const bool sees = m && m->valid() && m->confidence >= o_.min_confidence;
+  held_ = sees && !marked_since_frame_ ? m->slip_deg_s(plane_) : NAN;
+  if (teach_from_flow_ && m) {
+    ++counts_.frames;
+    if (!sees) {
+      ++counts_.blind;
+    } else if (marked_since_frame_) {
+      ++counts_.quick_phase;
+    }
+  }
   marked_since_frame_ = false;
   if (const int index = film_index(trial); index >= 0) {
     const bool has_scene = backend_.capture(Camera::kScene, &scene_);
@@ -80,6 +91,18 @@ double RunVision::on_step(long long k, int trial, const HeadState& st, double en
     frames_[index].push_back({compose_trial_column(view), slip, encoder_slip, t_trial});
   }
   return teach_from_flow_ ? held_ : encoder_slip;
+}
+
+std::string RunVision::teaching_warning() const {
+  if (!teach_from_flow_ || counts_.frames == 0 || 10 * counts_.blind <= counts_.frames) return "";
+  char text[400];
+  std::snprintf(text, sizeof text,
+                "the flow could not see on %lld of %lld camera frames (%.0f %%: no valid flow or "
+                "confidence below %.2f), which taught nothing; check the eye camera's image "
+                "(`vorbench flowcheck --sensor --texture`), or --flow-min-confidence",
+                counts_.blind, counts_.frames, 100.0 * counts_.blind / counts_.frames,
+                o_.min_confidence);
+  return text;
 }
 
 namespace {

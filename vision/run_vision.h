@@ -19,6 +19,10 @@ struct RunVisionOptions {
   std::vector<int> video_trials;         // 1-based, each in 1..trials
   std::string error_source = "encoder";  // encoder | flow (the IO is taught the measured slip)
   std::string flow_method = "lk";        // lk | dis | farneback
+  // Teaching from the flow, a frame whose SlipMeasurement::confidence is below this teaches
+  // nothing. On the model's textures (`flowcheck --sensor --texture`): 0.90-1.00 on the noise
+  // kinds, 0.00-0.01 on the faint and uniform ones.
+  double min_confidence = 0.5;
   double camera_fps = 30.0;
   Plane plane = Plane::kHorizontal;
   int trials = 1;
@@ -50,6 +54,8 @@ class RunVision {
       throw std::invalid_argument("--error-source must be 'encoder' or 'flow', not '" +
                                   o.error_source + "'");
     if (o.flow_every < 0) throw std::invalid_argument("--flow-every must be >= 0");
+    if (!(o.min_confidence >= 0.0 && o.min_confidence <= 1.0))
+      throw std::invalid_argument("--flow-min-confidence must be in [0, 1]");
     teach_from_flow_ = o.error_source == "flow";
   }
 
@@ -76,6 +82,16 @@ class RunVision {
   // period (half a period more on average): one frame period in all, as `vorbench flowcheck
   // --sensor` measures (docs/results.md). 0 when the encoders teach.
   double slip_latency_ms() const { return teach_from_flow_ ? 1e3 / o_.camera_fps : 0.0; }
+  // Teaching from the flow: the camera frames measured, and those that taught nothing because
+  // the flow could not see (no valid flow, or confidence below min_confidence) or because the
+  // frame pair spanned a quick phase.
+  struct TeachingCounts {
+    long long frames = 0, blind = 0, quick_phase = 0;
+  };
+  const TeachingCounts& teaching_counts() const { return counts_; }
+  // Said beside the run's result when over 10 % of the frames could not teach (blind); empty
+  // otherwise, and when the encoders teach.
+  std::string teaching_warning() const;
   const std::vector<double>& slips() const { return slips_; }
 
   // video.mp4: the filmed trials one after another, each frame the trial's column
@@ -112,6 +128,7 @@ class RunVision {
   long long last_frame_ = -1;
   double held_ = NAN;
   bool marked_since_frame_ = false;  // a quick phase since the last frame
+  TeachingCounts counts_;
   CameraFrame eye_, scene_;
   std::vector<int> filmed_;                       // 1-based trials
   std::vector<std::vector<FilmedFrame>> frames_;  // per filmed trial
