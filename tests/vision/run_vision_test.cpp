@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "tests/vision/ray_cast_head.h"
@@ -74,6 +75,63 @@ TEST(RunVision, AFramePairSpanningAQuickPhaseTeachesNothing) {
       EXPECT_TRUE(std::isfinite(clear[k])) << k;
     } else if (std::isfinite(clear[k])) {
       EXPECT_EQ(marked[k], clear[k]) << k;  // the frames around it teach as before
+    }
+  }
+}
+
+// A head whose eye camera sees a flat grey wall: nothing for any flow to track.
+class GreyWallHead final : public HeadBackend {
+ public:
+  std::string name() const override { return "grey-wall"; }
+  bool wall_clock() const override { return false; }
+  HeadState start(const HeadMotion&) override { return {}; }
+  HeadState step(const EyeVelocityCommand&, double dt_s) override {
+    t_s_ += dt_s;
+    HeadState s;
+    s.t_s = t_s_;
+    return s;
+  }
+  void stop() override {}
+  bool capture(Camera camera, CameraFrame* frame) override {
+    if (camera != Camera::kLeftEye) return false;
+    frame->t_s = t_s_;
+    frame->width = 320;
+    frame->height = 240;
+    frame->fx_px = frame->fy_px = 257.0;
+    frame->cx_px = 159.5;
+    frame->cy_px = 119.5;
+    frame->rgb.assign(320 * 240 * 3, 128);
+    return true;
+  }
+
+ private:
+  double t_s_ = 0.0;
+};
+
+TEST(RunVision, AFlowThatCannotSeeTeachesNothingAndTheRunSaysSo) {
+  // DIS returns a "valid" zero on a textureless image (every sample finite): without the
+  // confidence gate the olive would be taught that the slip is 0.
+  for (const double min_confidence : {0.5, 0.0}) {
+    GreyWallHead head;
+    RunVisionOptions o;
+    o.error_source = "flow";
+    o.flow_method = "dis";
+    o.min_confidence = min_confidence;
+    RunVision vision(o, head);
+    int finite = 0;
+    for (long long k = 0; k < 200; ++k)
+      finite += std::isfinite(vision.on_step(k, 0, head.step({}, 0.002), 0.0)) ? 1 : 0;
+    const auto& n = vision.teaching_counts();
+    EXPECT_EQ(n.frames, 12);  // frames 0-12 in 0.4 s at 30 fps: 12 pairs
+    if (min_confidence > 0) {
+      EXPECT_EQ(finite, 0);
+      EXPECT_EQ(n.blind, n.frames);
+      EXPECT_NE(vision.teaching_warning().find("could not see on 12 of 12"), std::string::npos)
+          << vision.teaching_warning();
+    } else {
+      EXPECT_GT(finite, 150);
+      EXPECT_EQ(n.blind, 0);
+      EXPECT_EQ(vision.teaching_warning(), "");
     }
   }
 }
