@@ -136,8 +136,7 @@ void VorLoop::set_slip_latency_ms(double latency_ms) {
   if (!(latency_ms >= 0.0) || !std::isfinite(latency_ms))
     throw std::invalid_argument("the slip sensor's latency must be >= 0 ms, not " +
                                 format_number(latency_ms));
-  if (net_step_ != 0 || robot_step_ != 0)
-    throw std::logic_error("set_slip_latency_ms: call it before the first trial");
+  if (ran_trial_) throw std::logic_error("set_slip_latency_ms: call it before the first trial");
   slip_latency_ms_ = latency_ms;
   if (!config_.loop.match_slip_latency) return;
   const double delay_ms = config_.loop.sensorimotor_delay_ms - latency_ms;
@@ -372,6 +371,7 @@ void VorLoop::run_realtime(long long end, TrialTrace* tr) {
 }
 
 TrialSummary VorLoop::run_trial(TrialTrace* trace) {
+  ran_trial_ = true;
   TrialTrace local;
   TrialTrace* tr = trace ? trace : &local;
   tr->clear();

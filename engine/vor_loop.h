@@ -141,8 +141,8 @@ class VorLoop {
   // How old the slip_hook's value already is when it returns it (the optical flow's: one camera
   // frame period, measured by `vorbench flowcheck --sensor`; 0, the default, for the encoders).
   // With loop.match_slip_latency the teaching delay is sensorimotor_delay_ms minus this. Call
-  // before the first trial. Throws std::invalid_argument when it is negative or leaves less
-  // than one loop step of delay.
+  // before the first trial (after load_state too). Throws std::invalid_argument when it is
+  // negative or leaves less than one loop step of delay.
   void set_slip_latency_ms(double latency_ms);
   // Whether the robot step being made is a quick phase or its settling (its slip teaches
   // nothing); for a slip_hook whose sensor integrates over several steps.
@@ -173,6 +173,7 @@ class VorLoop {
   long long delay_steps_;
   double slip_latency_ms_ = 0.0;
   bool step_marked_ = false;
+  bool ran_trial_ = false;  // run_trial was called (a loaded state's steps do not count)
   long long net_step_ = 0, robot_step_ = 0;
   int trials_done_ = 0;
   std::deque<Command> commands_;      // computed, not yet applied
