@@ -83,6 +83,10 @@ void NetworkParams::register_params(ParamRegistry& r) {
         {1, 16, "", "choice",
          "network size factor: MF, GC (and GCs per state), PC, IO and VN x scale, PF-PC and "
          "MF-VN efficacy / scale"});
+  r.add("network.threads", &threads,
+        {1, 64, "", "choice",
+         "threads of the network's steps (a persistent pool): weight rows, layers and LTD side by "
+         "side; results bitwise those of 1"});
   r.add("network.pfpc_w_initial_nS", &pfpc_w_initial_nS,
         {0, 1000, "nS", kTable1, "initial PF-PC weight"});
   r.add("network.io_pc_w_nS", &io_pc_w_nS,
@@ -154,6 +158,8 @@ Network::Network(const NetworkParams& params, std::uint64_t seed)
   if (pc_->conductances(SynapseKind::kAmpa) == nullptr)
     throw std::logic_error("the PC model " + pc_model_name(params_) + " has no AMPA synapses");
   draw_pf_gains();
+  parts_ = params_.threads;
+  if (params_.threads > 1) pool_ = std::make_unique<ThreadPool>(params_.threads);
 }
 
 void Network::draw_pf_gains() {
@@ -219,19 +225,29 @@ void Network::step() {
   counts_.mf += static_cast<int>(mf_now_.size());
   if (profile) times_.inputs_ns += elapsed_ns(mark);
 
+  bool pfpc_ltd = false, mfvn_ltd = false;  // LTD rows due this step (CF, PC spikes)
   if (switches.propagation) {
     busy_wait_us(injected_load.propagation_us);
     // GC -> PC and MF -> VN, with the LTP of these spikes in the same pass over each PC's (VN's)
-    // weight row when it is on (deliver_pf_spikes, deliver_mf_spikes): each weight is read for
+    // weight row when it is on (deliver_pf_rows, deliver_mf_rows): each weight is read for
     // transmission before its update, as before this spike's LTP. At x8 the PF-PC weights leave
-    // the caches, and one pass instead of two halves their traffic.
+    // the caches, and one pass instead of two halves their traffic. With threads, each part is a
+    // range of PCs and one of VNs: every row and conductance is summed as by one thread.
     const bool learn_pfpc = learn && params_.pfpc_plasticity;
     const bool learn_mfvn = learn && params_.mfvn_plasticity;
     std::vector<double>& pc_g_ampa = *pc_->conductances(SynapseKind::kAmpa);
-    pfpc_.deliver_pf_spikes(t, gc_now_, pf_gain_per_pc_.data(), pc_g_ampa.data(),
-                            learn_pfpc && gc_plastic_);
+    const bool pf_learn = learn_pfpc && gc_plastic_;
+    pfpc_.begin_pf_delivery(t, gc_now_, pf_learn);
     // The MF efficacy / network.scale: x * 1.0 is exact, so scale 1 adds the weights.
-    mfvn_.deliver_mf_spikes(mf_now_, mfvn_gain_, vn_.g_ampa_nS.data(), learn_mfvn);
+    if (!gc_now_.empty() || !mf_now_.empty()) {
+      run_tasks(parts_, [&](int part) {
+        int b0, b1;
+        ThreadPool::split(pfpc_.n_pc(), parts_, part, &b0, &b1);
+        pfpc_.deliver_pf_rows(gc_now_, pf_gain_per_pc_.data(), pc_g_ampa.data(), pf_learn, b0, b1);
+        ThreadPool::split(mfvn_.n_vn(), parts_, part, &b0, &b1);
+        mfvn_.deliver_mf_rows(mf_now_, mfvn_gain_, vn_.g_ampa_nS.data(), learn_mfvn, b0, b1);
+      });
+    }
     // Teaching input -> IO.
     for (int i : teach_now_) io_.g_ampa_nS[i] += params_.calibration.teaching_w_nS;
     // Climbing fibres: IO i -> PC i and VN i.
@@ -244,31 +260,21 @@ void Network::step() {
     for (int i : pc_spikes_) vn_.g_gaba_nS[i] += params_.pc_vn_w_nS;
     if (profile) times_.propagation_ns += elapsed_ns(mark);
 
-    // Plasticity sees the spikes as delivered (their LTP is done: the traces only).
+    // Plasticity sees the spikes as delivered (their LTP is done: the traces only). The LTD rows
+    // of the CF and PC spikes run with the layers below (they touch only weights).
     if (learn) busy_wait_us(injected_load.learning_us);
     static const std::vector<int> kNoPlasticSpikes;
     if (!gc_now_.empty()) pfpc_.on_pf_spikes(t, gc_plastic_ ? gc_now_ : kNoPlasticSpikes, false);
     // The balanced LTP's CF rates count the CF spikes also while learning is held off.
-    if (params_.pfpc_plasticity) pfpc_.on_cf_spikes(t, io_spikes_, learn_pfpc);
+    if (params_.pfpc_plasticity) pfpc_ltd = pfpc_.begin_cf_spikes(t, io_spikes_, learn_pfpc);
     if (profile) times_.pfpc_ns += elapsed_ns(mark);
     mfvn_.on_mf_spikes(mf_now_, false);
-    mfvn_.on_pc_spikes(pc_spikes_, learn_mfvn);
+    mfvn_ltd = mfvn_.begin_pc_spikes(pc_spikes_, learn_mfvn);
     if (profile) times_.mfvn_ns += elapsed_ns(mark);
   }
 
-  // Time-driven layers, t -> t + dt.
-  pc_spikes_.clear();
-  pc_times_.clear();
-  io_spikes_.clear();
-  io_times_.clear();
-  vn_spikes_.clear();
-  vn_times_.clear();
-  pc_->step(t, &pc_spikes_, &pc_times_);
-  if (profile) times_.pc_ns += elapsed_ns(mark);
-  io_.step(t, &io_spikes_, &io_times_);
-  if (profile) times_.io_ns += elapsed_ns(mark);
-  vn_.step(t, &vn_spikes_, &vn_times_);
-  if (profile) times_.vn_ns += elapsed_ns(mark);
+  step_layers_and_ltd(t, pfpc_ltd, mfvn_ltd);
+  if (profile) mark = Clock::now();
 
   for (int i : pc_spikes_) ++counts_.pc[i >= n_group];
   for (int i : io_spikes_) ++counts_.io[i >= n_group];
@@ -284,6 +290,61 @@ void Network::step() {
   mfvn_.advance(dt);
   if (profile) times_.mfvn_ns += elapsed_ns(mark);
   ++step_index_;
+}
+
+void Network::step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd) {
+  // Time-driven layers, t -> t + dt, and the LTD rows: tasks 0-2 the PC, IO and VN layers (the
+  // longest first), then one task per part of the weight rows. Each writes only its own layer's
+  // state and spikes, or its own rows, so the order in which threads take them is immaterial.
+  // The LTD rows read the spikes delivered this step while the layers write the next ones.
+  pc_delivered_.swap(pc_spikes_);
+  io_delivered_.swap(io_spikes_);
+  pc_spikes_.clear();
+  pc_times_.clear();
+  io_spikes_.clear();
+  io_times_.clear();
+  vn_spikes_.clear();
+  vn_times_.clear();
+  const int ltd_tasks = pfpc_ltd || mfvn_ltd ? parts_ : 0;
+  const int tasks = 3 + ltd_tasks;
+  // Profiling: each task's own time (with threads they overlap, so the parts add up to more
+  // than the wall time); the LTD tasks' PF-PC and MF-VN parts apart.
+  if (profile) task_ns_.assign(3 + 2 * ltd_tasks, 0.0);
+  run_tasks(tasks, [&](int k) {
+    Clock::time_point mark;
+    if (profile) mark = Clock::now();
+    if (k == 0) {
+      pc_->step(t, &pc_spikes_, &pc_times_);
+    } else if (k == 1) {
+      io_.step(t, &io_spikes_, &io_times_);
+    } else if (k == 2) {
+      vn_.step(t, &vn_spikes_, &vn_times_);
+    } else {
+      const int part = k - 3;
+      int b0, b1;
+      if (pfpc_ltd) {
+        ThreadPool::split(pfpc_.n_pc(), parts_, part, &b0, &b1);
+        pfpc_.cf_ltd_rows(io_delivered_, b0, b1);
+      }
+      if (profile) task_ns_[k] += elapsed_ns(mark);
+      if (mfvn_ltd) {
+        ThreadPool::split(mfvn_.n_vn(), parts_, part, &b0, &b1);
+        mfvn_.pc_ltd_rows(pc_delivered_, b0, b1);
+      }
+      if (profile) task_ns_[k + ltd_tasks] += elapsed_ns(mark);
+      return;
+    }
+    if (profile) task_ns_[k] += elapsed_ns(mark);
+  });
+  if (profile) {
+    times_.pc_ns += task_ns_[0];
+    times_.io_ns += task_ns_[1];
+    times_.vn_ns += task_ns_[2];
+    for (int part = 0; part < ltd_tasks; ++part) {
+      times_.pfpc_ns += task_ns_[3 + part];
+      times_.mfvn_ns += task_ns_[3 + ltd_tasks + part];
+    }
+  }
 }
 
 SpikeCounts Network::advance_to(double t_ms) {

@@ -32,6 +32,7 @@
 #include "engine/state_fields.h"
 #include "engine/stdp_mfvn.h"
 #include "engine/stdp_pfpc.h"
+#include "engine/thread_pool.h"
 
 namespace vorbench {
 
@@ -45,6 +46,10 @@ struct NetworkParams {
   // groups, and divides the convergent efficacies (PF -> PC, MF -> VN) by itself, so that each
   // PC and VN receives the same input as at 1 (scaled()). 1 is the paper's network.
   int scale = 1;
+  // Threads of one network's steps (the caller and threads - 1 workers of a persistent pool):
+  // the PF-PC and MF-VN weight rows split into equal ranges of PCs and VNs, the PC, IO and VN
+  // layers and the LTD rows run side by side. The results are bitwise those of one thread.
+  int threads = 1;
 
   // Table I weights, nS.
   double pfpc_w_initial_nS = 4.0;
@@ -174,6 +179,16 @@ class Network {
 
  private:
   void step();
+  // The time-driven layers and the LTD rows of this step, side by side on the pool's threads.
+  void step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd);
+  // Runs task(0) .. task(count - 1): over the pool when there is one, else one by one.
+  template <class Task>
+  void run_tasks(int count, Task&& task) {
+    if (pool_)
+      pool_->run(count, task);
+    else
+      for (int k = 0; k < count; ++k) task(k);
+  }
   void busy_wait_us(double us) const;
   void draw_pf_gains();  // pf_gain_per_pc_ from seed_ and the calibration
 
@@ -205,6 +220,11 @@ class Network {
   std::vector<int> pc_spikes_, io_spikes_, vn_spikes_;
   std::vector<double> pc_times_, io_times_, vn_times_;
   std::vector<int> gc_now_, mf_now_, teach_now_;
+  std::vector<int> pc_delivered_, io_delivered_;  // this step's delivered spikes, for the LTD
+
+  std::unique_ptr<ThreadPool> pool_;  // network.threads > 1
+  int parts_ = 1;                     // row ranges per weight matrix: network.threads
+  std::vector<double> task_ns_;       // profiling: the time of each task of a parallel section
 };
 
 }  // namespace vorbench

@@ -75,12 +75,17 @@ std::vector<double> MfVnPlasticity::weights() const {
 
 void MfVnPlasticity::deliver_mf_spikes(const std::vector<int>& mfs, double gain, double* g_ampa,
                                        bool learn) {
+  deliver_mf_rows(mfs, gain, g_ampa, learn, 0, n_vn_);
+}
+
+void MfVnPlasticity::deliver_mf_rows(const std::vector<int>& mfs, double gain, double* g_ampa,
+                                     bool learn, int vn_begin, int vn_end) {
   if (mfs.empty()) return;
   const double a = params_.alpha_nS, b = params_.beta_nS;
   const double lo = params_.w_min_nS, hi = params_.w_max_nS;
   const int* js = mfs.data();
   const int n_js = static_cast<int>(mfs.size());
-  for (int i = 0; i < n_vn_; ++i) {
+  for (int i = vn_begin; i < vn_end; ++i) {
     double* w = &w_[static_cast<size_t>(i) * n_mf_];
     double g = g_ampa[i];
     if (learn) {
@@ -115,18 +120,30 @@ void MfVnPlasticity::on_mf_spikes(const std::vector<int>& mfs, bool learn) {
 }
 
 void MfVnPlasticity::on_pc_spikes(const std::vector<int>& pcs, bool learn) {
-  if (learn && !pcs.empty()) {
+  if (begin_pc_spikes(pcs, learn)) pc_ltd_rows(pcs, 0, n_vn_);
+}
+
+bool MfVnPlasticity::begin_pc_spikes(const std::vector<int>& pcs, bool learn) {
+  const bool ltd = learn && !pcs.empty();
+  if (ltd) {
     // The MF traces once per step (they do not change within it), then one row per PC spike.
     scratch_.resize(n_mf_);
     double* __restrict tr = scratch_.data();
     for (int j = 0; j < n_mf_; ++j) tr[j] = mf_trace_.value(j);
-    const double a = params_.alpha_nS, lo = params_.w_min_nS;
-    for (int i : pcs) {
-      double* __restrict w = &w_[static_cast<size_t>(i) * n_mf_];
-      for (int j = 0; j < n_mf_; ++j) w[j] = std::max(lo, w[j] + a * tr[j]);
-    }
   }
+  // The PC traces are read by the LTP only (the rows below use the MF traces taken above).
   for (int i : pcs) pc_trace_.add_spike(i);
+  return ltd;
+}
+
+void MfVnPlasticity::pc_ltd_rows(const std::vector<int>& pcs, int vn_begin, int vn_end) {
+  const double a = params_.alpha_nS, lo = params_.w_min_nS;
+  const double* __restrict tr = scratch_.data();
+  for (int i : pcs) {
+    if (i < vn_begin || i >= vn_end) continue;  // another part's row
+    double* __restrict w = &w_[static_cast<size_t>(i) * n_mf_];
+    for (int j = 0; j < n_mf_; ++j) w[j] = std::max(lo, w[j] + a * tr[j]);
+  }
 }
 
 void MfVnPlasticity::advance(double dt_ms) {

@@ -73,6 +73,13 @@ class MfVnPlasticity {
   // Spikes of one instant must be given MF first, then PC; time advances with advance().
   void on_mf_spikes(const std::vector<int>& mfs, bool learn);
   void on_pc_spikes(const std::vector<int>& pcs, bool learn);
+  // deliver_mf_spikes and on_pc_spikes in parts, for threads (network.threads): the rows of
+  // disjoint ranges of VNs that together cover [0, n_vn), in any order; begin_pc_spikes once
+  // before pc_ltd_rows, which are due when it returns true.
+  void deliver_mf_rows(const std::vector<int>& mfs, double gain, double* g_ampa, bool learn,
+                       int vn_begin, int vn_end);
+  bool begin_pc_spikes(const std::vector<int>& pcs, bool learn);
+  void pc_ltd_rows(const std::vector<int>& pcs, int vn_begin, int vn_end);
   void advance(double dt_ms);
 
   int n_mf() const { return n_mf_; }

@@ -122,12 +122,21 @@ void PfPcPlasticity::prepare_ltp(double t_ms) {
 
 void PfPcPlasticity::deliver_pf_spikes(double t_ms, const std::vector<int>& pfs, const double* gain,
                                        double* g_ampa, bool learn) {
+  begin_pf_delivery(t_ms, pfs, learn);
+  deliver_pf_rows(pfs, gain, g_ampa, learn, 0, n_pc_);
+}
+
+void PfPcPlasticity::begin_pf_delivery(double t_ms, const std::vector<int>& pfs, bool learn) {
+  if (learn && !pfs.empty()) prepare_ltp(t_ms);
+}
+
+void PfPcPlasticity::deliver_pf_rows(const std::vector<int>& pfs, const double* gain,
+                                     double* g_ampa, bool learn, int pc_begin, int pc_end) {
   if (pfs.empty()) return;
-  if (learn) prepare_ltp(t_ms);
   const double hi = params_.w_max_nS;
   const int* js = pfs.data();
   const int n_js = static_cast<int>(pfs.size());
-  for (int i = 0; i < n_pc_; ++i) {
+  for (int i = pc_begin; i < pc_end; ++i) {
     double* w = &w_[static_cast<size_t>(i) * n_pf_];
     const double gi = gain[i];
     double g = g_ampa[i];
@@ -211,18 +220,27 @@ double PfPcPlasticity::trace(int pf, double t_ms) const {
 }
 
 void PfPcPlasticity::on_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn) {
-  if (pcs.empty()) return;
+  if (begin_cf_spikes(t_ms, pcs, learn)) cf_ltd_rows(pcs, 0, n_pc_);
+}
+
+bool PfPcPlasticity::begin_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn) {
+  if (pcs.empty()) return false;
   if (t_ms < trace_t_ms_) throw std::logic_error("CF spike before the last PF update");
   if (balanced()) {
     decay_cf_rates(t_ms);
     const double add = 1.0 / (1e3 * params_.ltp_cf_window_s);
     for (int i : pcs) cf_rate_per_ms_[i] += add;
   }
-  if (!learn) return;
+  if (!learn) return false;
   trace_vector(t_ms, &scratch_);
+  return true;
+}
+
+void PfPcPlasticity::cf_ltd_rows(const std::vector<int>& pcs, int pc_begin, int pc_end) {
   const double a = params_.alpha_nS, lo = params_.w_min_nS;
   const double* tr = scratch_.data();
   for (int i : pcs) {
+    if (i < pc_begin || i >= pc_end) continue;  // another part's row
     double* w = &w_[static_cast<size_t>(i) * n_pf_];
     for (int j = 0; j < n_pf_; ++j) w[j] = std::max(lo, w[j] + a * tr[j]);
   }

@@ -79,12 +79,23 @@ class PfPcPlasticity {
   // (then on_pf_spikes without learn).
   void deliver_pf_spikes(double t_ms, const std::vector<int>& pfs, const double* gain,
                          double* g_ampa, bool learn);
+  // deliver_pf_spikes in parts, for threads (network.threads): begin_pf_delivery once, then
+  // deliver_pf_rows over disjoint ranges of PCs that together cover [0, n_pc) (any order, any
+  // threads: each PC's row and conductance are its own).
+  void begin_pf_delivery(double t_ms, const std::vector<int>& pfs, bool learn);
+  void deliver_pf_rows(const std::vector<int>& pfs, const double* gain, double* g_ampa, bool learn,
+                       int pc_begin, int pc_end);
   // PF spikes at t_ms (non-decreasing over calls): applies LTP to every PC when `learn`, then
   // adds the spikes to the traces.
   void on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool learn);
   // CF spikes at t_ms on the listed PCs: LTD alpha * trace_j(t_ms) on each of their PF weights
   // when `learn`; the running CF rates of the balanced LTP count them either way.
   void on_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn = true);
+  // on_cf_spikes in parts: begin_cf_spikes once (the rates, and the traces when it returns true),
+  // then, when it returned true, cf_ltd_rows over disjoint ranges of PCs covering [0, n_pc) (the
+  // LTD of the listed PCs inside the range).
+  bool begin_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn);
+  void cf_ltd_rows(const std::vector<int>& pcs, int pc_begin, int pc_end);
 
   // PC i's running CF rate (Hz) at the last update, and the LTP per PF spike it gives (nS).
   double cf_rate_hz(int pc) const { return 1e3 * cf_rate_per_ms_[pc]; }

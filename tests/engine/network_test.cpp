@@ -7,7 +7,9 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <stdexcept>
 #include <utility>
+#include <vector>
 
 namespace vorbench {
 namespace {
@@ -297,6 +299,90 @@ TEST(Network, ScaleTwoKeepsThePcAndVnRates) {
   undivided.calibration.pfpc_conductance_scale *= 2;  // cancels the PF-PC division
   const double pc_undivided = pc_vn_rates_hz(undivided, 2.0).first;
   EXPECT_GT(pc_undivided / pc1, 1.3) << "the band would not see a missing division";
+}
+
+}  // namespace
+}  // namespace vorbench
+
+namespace vorbench {
+namespace {
+
+// network.threads: the same run on 1 and 2 threads at scale 2 (rows split across the threads,
+// the layers side by side) gives the same spikes, at the same times, and the same weights, bit
+// for bit. The run has PF, MF, CF and PC spikes in most steps, so every split path is taken: the
+// deliveries with their LTP, both LTD rules, and the three layers.
+TEST(Network, TwoThreadsGiveTheBitsOfOne) {
+  struct Outcome {
+    std::vector<SpikeEvent> raster;
+    std::vector<double> pfpc, mfvn;
+    long long pc = 0, io = 0, vn = 0;
+  };
+  auto run = [](int threads) {
+    NetworkParams p;
+    p.scale = 2;
+    p.threads = threads;
+    p.mfvn_w_initial_nS = 0.5;  // the VN fire from the start, so that PC spikes meet VN activity
+    Network net(p, 7);
+    net.set_recording(true);
+    Outcome o;
+    for (int k = 0; k < 500; ++k) {  // 1 s
+      const double h = 150.0 * std::sin(2 * M_PI * k * 0.002);
+      net.set_inputs(h, std::max(0.0, h / 150.0), std::max(0.0, -h / 150.0));
+      const SpikeCounts c = net.advance_to((k + 1) * 2.0);
+      o.pc += c.pc[0] + c.pc[1];
+      o.io += c.io[0] + c.io[1];
+      o.vn += c.vn[0] + c.vn[1];
+    }
+    o.raster = net.raster();
+    o.pfpc = net.pfpc().weights();
+    o.mfvn = net.mfvn().weights();
+    return o;
+  };
+  const Outcome one = run(1), two = run(2);
+  ASSERT_GT(one.io, 100) << "too few CF spikes to exercise the PF-PC LTD";
+  ASSERT_GT(one.pc, 10000);
+  ASSERT_GT(one.vn, 1000);
+  EXPECT_EQ(two.pc, one.pc);
+  EXPECT_EQ(two.io, one.io);
+  EXPECT_EQ(two.vn, one.vn);
+  ASSERT_EQ(two.raster.size(), one.raster.size());
+  for (size_t k = 0; k < one.raster.size(); ++k) {
+    ASSERT_EQ(two.raster[k].population, one.raster[k].population) << "spike " << k;
+    ASSERT_EQ(two.raster[k].neuron, one.raster[k].neuron) << "spike " << k;
+    ASSERT_EQ(two.raster[k].t_ms, one.raster[k].t_ms) << "spike " << k;
+  }
+  // The weights moved (both rules acted), and are equal to the last bit.
+  const NetworkParams p;
+  EXPECT_NE(one.pfpc, std::vector<double>(one.pfpc.size(), p.pfpc_w_initial_nS));
+  EXPECT_NE(one.mfvn, std::vector<double>(one.mfvn.size(), 0.5));
+  EXPECT_TRUE(two.pfpc == one.pfpc) << "PF-PC weights differ";
+  EXPECT_TRUE(two.mfvn == one.mfvn) << "MF-VN weights differ";
+}
+
+// The pool runs every task exactly once per call, over many calls (a worker that missed a
+// generation or ran a task twice would show in the counts), and rethrows a task's exception.
+TEST(ThreadPool, RunsEachTaskOnceAndRethrows) {
+  ThreadPool pool(3);
+  EXPECT_EQ(pool.size(), 3);
+  std::vector<int> runs(7, 0);
+  for (int call = 0; call < 2000; ++call)
+    pool.run(static_cast<int>(runs.size()), [&](int k) { ++runs[k]; });
+  for (int k = 0; k < 7; ++k) EXPECT_EQ(runs[k], 2000) << "task " << k;
+  EXPECT_THROW(pool.run(4,
+                        [](int k) {
+                          if (k == 2) throw std::runtime_error("task 2");
+                        }),
+               std::runtime_error);
+  int after = 0;
+  pool.run(1, [&](int) { ++after; });
+  EXPECT_EQ(after, 1) << "the pool works after an exception";
+  int begin, end, covered = 0;
+  for (int part = 0; part < 3; ++part) {
+    ThreadPool::split(200, 3, part, &begin, &end);
+    EXPECT_EQ(begin, covered);
+    covered = end;
+  }
+  EXPECT_EQ(covered, 200);
 }
 
 }  // namespace
