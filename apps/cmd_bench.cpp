@@ -145,9 +145,10 @@ void run_engine_bench(const BenchOptions& o) {
   const double T = o.seconds;
   std::printf(
       "network: x%d, %d MF, %d GC (%d per state), %d PC, %d IO, %d VN; dt %.3g ms; %.0f s "
-      "simulated\n",
+      "simulated; %d thread%s\n",
       p.scale, p.mf.fibres, p.gc.cells, p.gc.active_per_state, 2 * p.cells_per_group,
-      2 * p.cells_per_group, 2 * p.cells_per_group, p.dt_ms, T);
+      2 * p.cells_per_group, 2 * p.cells_per_group, p.dt_ms, T, p.threads,
+      p.threads == 1 ? "" : "s (network.threads; cpu counts every thread)");
   std::printf("rates (Hz per cell): MF %.2f  GC %.2f  PC %.2f  IO %.2f  VN %.2f\n",
               mf / T / p.mf.fibres, gc / T / p.gc.cells, pc / T / (2 * p.cells_per_group),
               io / T / (2 * p.cells_per_group), vn / T / (2 * p.cells_per_group));

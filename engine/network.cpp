@@ -187,6 +187,8 @@ void Network::busy_wait_us(double us) const {
 
 namespace {
 using Clock = std::chrono::steady_clock;
+// Weight updates of a step's deliveries from which they are spread over the threads.
+constexpr double kSpreadUpdates = 2000;
 inline double elapsed_ns(Clock::time_point& mark) {
   const auto now = Clock::now();
   const double ns = std::chrono::duration<double, std::nano>(now - mark).count();
@@ -240,13 +242,21 @@ void Network::step() {
     pfpc_.begin_pf_delivery(t, gc_now_, pf_learn);
     // The MF efficacy / network.scale: x * 1.0 is exact, so scale 1 adds the weights.
     if (!gc_now_.empty() || !mf_now_.empty()) {
-      run_tasks(parts_, [&](int part) {
-        int b0, b1;
-        ThreadPool::split(pfpc_.n_pc(), parts_, part, &b0, &b1);
-        pfpc_.deliver_pf_rows(gc_now_, pf_gain_per_pc_.data(), pc_g_ampa.data(), pf_learn, b0, b1);
-        ThreadPool::split(mfvn_.n_vn(), parts_, part, &b0, &b1);
-        mfvn_.deliver_mf_rows(mf_now_, mfvn_gain_, vn_.g_ampa_nS.data(), learn_mfvn, b0, b1);
-      });
+      // Over the threads only when the rows' work outweighs waking them (a few microseconds):
+      // a step of x1 delivers a few hundred (a GC state: 800), one of x2 a GC state to 3,200.
+      const double updates = static_cast<double>(gc_now_.size()) * pfpc_.n_pc() +
+                             static_cast<double>(mf_now_.size()) * mfvn_.n_vn();
+      run_tasks(
+          parts_,
+          [&](int part) {
+            int b0, b1;
+            ThreadPool::split(pfpc_.n_pc(), parts_, part, &b0, &b1);
+            pfpc_.deliver_pf_rows(gc_now_, pf_gain_per_pc_.data(), pc_g_ampa.data(), pf_learn, b0,
+                                  b1);
+            ThreadPool::split(mfvn_.n_vn(), parts_, part, &b0, &b1);
+            mfvn_.deliver_mf_rows(mf_now_, mfvn_gain_, vn_.g_ampa_nS.data(), learn_mfvn, b0, b1);
+          },
+          updates >= kSpreadUpdates);
     }
     // Teaching input -> IO.
     for (int i : teach_now_) io_.g_ampa_nS[i] += params_.calibration.teaching_w_nS;

@@ -181,10 +181,11 @@ class Network {
   void step();
   // The time-driven layers and the LTD rows of this step, side by side on the pool's threads.
   void step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd);
-  // Runs task(0) .. task(count - 1): over the pool when there is one, else one by one.
+  // Runs task(0) .. task(count - 1): over the pool when there is one and `spread`, else one by
+  // one (the same results: the tasks are independent).
   template <class Task>
-  void run_tasks(int count, Task&& task) {
-    if (pool_)
+  void run_tasks(int count, Task&& task, bool spread = true) {
+    if (pool_ && spread)
       pool_->run(count, task);
     else
       for (int k = 0; k < count; ++k) task(k);
