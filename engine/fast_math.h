@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstddef>
 #include <cstdint>
 
 namespace vorbench {
@@ -22,6 +23,17 @@ namespace vorbench {
 #else
   return a * b + c;
 #endif
+}
+
+// Rows ahead that the spike deliveries (deliver_pf_rows, deliver_mf_rows) prefetch: a row's
+// work is ~10-30 ns and a line from memory ~100 ns.
+constexpr int kPrefetchRows = 6;
+// Weight matrices of at least this many doubles (4 MB, beyond L2 and a share of L3) prefetch:
+// x1's rows come from the caches, where the hints only cost instructions (bench x1: 2-5%).
+constexpr std::size_t kPrefetchFromWeights = std::size_t{1} << 19;
+// Asks the caches for row[js[q]], q < n, for writing (a hint: no effect on any result).
+[[gnu::always_inline]] inline void prefetch_spiking(const double* row, const int* js, int n) {
+  for (int q = 0; q < n; ++q) __builtin_prefetch(row + js[q], 1, 3);
 }
 
 [[gnu::always_inline]] inline double exp_fast(double x) {

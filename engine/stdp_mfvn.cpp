@@ -60,6 +60,7 @@ MfVnPlasticity::MfVnPlasticity(const MfVnRuleParams& params, int n_mf, int n_vn,
   require_param(w0 >= params_.w_min_nS && w0 <= params_.w_max_nS, "network.mfvn_w_initial_nS", w0,
                 "must lie within the MF-VN weight range");
   w_.assign(static_cast<size_t>(n_mf) * n_vn, w0);
+  prefetch_rows_ = w_.size() >= kPrefetchFromWeights;
 }
 
 void MfVnPlasticity::set_weight(int mf, int vn, double w) {
@@ -87,6 +88,9 @@ void MfVnPlasticity::deliver_mf_rows(const std::vector<int>& mfs, double gain, d
   const int n_js = static_cast<int>(mfs.size());
   for (int i = vn_begin; i < vn_end; ++i) {
     double* w = &w_[static_cast<size_t>(i) * n_mf_];
+    // A later row's spiking entries asked for now (as in PfPcPlasticity::deliver_pf_rows).
+    if (prefetch_rows_ && i + kPrefetchRows < vn_end)
+      prefetch_spiking(w + kPrefetchRows * n_mf_, js, n_js);
     double g = g_ampa[i];
     if (learn) {
       const double trace = pc_trace_.value(i);

@@ -95,6 +95,7 @@ class MfVnPlasticity {
   // [vn][mf]: a PC spike depresses one VN's row (contiguous, vectorised); PC spikes outnumber
   // MF spikes ~5 to 1 (18 kHz against 3.3 kHz in the bench).
   std::vector<double> w_;
+  bool prefetch_rows_ = false;  // delivery prefetches later rows (large matrices)
   MfVnTraces mf_trace_, pc_trace_;
   std::vector<double> scratch_;  // the MF traces of one step (on_pc_spikes)
 };

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/param_registry.h"
+#include "engine/fast_math.h"
 #include "engine/membrane.h"
 
 namespace vorbench {
@@ -71,6 +72,7 @@ PfPcPlasticity::PfPcPlasticity(const PfPcRuleParams& params, int n_pf, int n_pc,
     rate_[m] = std::complex<double>(-1.0, 2.0 * m) / tau_ms_;
   }
   w_.assign(static_cast<size_t>(n_pf) * n_pc, w0);
+  prefetch_rows_ = w_.size() >= kPrefetchFromWeights;
   trace_re_.assign(static_cast<size_t>(kModes) * n_pf, 0.0);
   trace_im_.assign(static_cast<size_t>(kModes) * n_pf, 0.0);
   scratch_.resize(n_pf);
@@ -138,6 +140,11 @@ void PfPcPlasticity::deliver_pf_rows(const std::vector<int>& pfs, const double* 
   const int n_js = static_cast<int>(pfs.size());
   for (int i = pc_begin; i < pc_end; ++i) {
     double* w = &w_[static_cast<size_t>(i) * n_pf_];
+    // The rows are a row's length apart (128 KB at x8): the hardware does not prefetch across
+    // them, and from x4 each row's few lines come from memory. Asking for a later row's lines
+    // now overlaps those waits (no effect on the results).
+    if (prefetch_rows_ && i + kPrefetchRows < pc_end)
+      prefetch_spiking(w + kPrefetchRows * n_pf_, js, n_js);
     const double gi = gain[i];
     double g = g_ampa[i];
     if (learn) {

@@ -131,6 +131,7 @@ class PfPcPlasticity {
   std::complex<double> coeff_[kModes];  // F a_m / 1024
   std::complex<double> rate_[kModes];   // (-1 + 2mi) / tau, 1/ms
   std::vector<double> w_;               // [pc][pf]
+  bool prefetch_rows_ = false;          // delivery prefetches later rows (large matrices)
   // Trace state u per mode in the frame at frame_t_ms_: real and imaginary parts, [mode][pf].
   std::vector<double> trace_re_, trace_im_;
   double frame_t_ms_ = 0.0;
