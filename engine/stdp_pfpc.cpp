@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/param_registry.h"
+#include "engine/fast_math.h"
 #include "engine/membrane.h"
 
 namespace vorbench {
@@ -71,6 +72,7 @@ PfPcPlasticity::PfPcPlasticity(const PfPcRuleParams& params, int n_pf, int n_pc,
     rate_[m] = std::complex<double>(-1.0, 2.0 * m) / tau_ms_;
   }
   w_.assign(static_cast<size_t>(n_pf) * n_pc, w0);
+  prefetch_rows_ = w_.size() >= kPrefetchFromWeights;
   trace_re_.assign(static_cast<size_t>(kModes) * n_pf, 0.0);
   trace_im_.assign(static_cast<size_t>(kModes) * n_pf, 0.0);
   scratch_.resize(n_pf);
@@ -122,13 +124,27 @@ void PfPcPlasticity::prepare_ltp(double t_ms) {
 
 void PfPcPlasticity::deliver_pf_spikes(double t_ms, const std::vector<int>& pfs, const double* gain,
                                        double* g_ampa, bool learn) {
+  begin_pf_delivery(t_ms, pfs, learn);
+  deliver_pf_rows(pfs, gain, g_ampa, learn, 0, n_pc_);
+}
+
+void PfPcPlasticity::begin_pf_delivery(double t_ms, const std::vector<int>& pfs, bool learn) {
+  if (learn && !pfs.empty()) prepare_ltp(t_ms);
+}
+
+void PfPcPlasticity::deliver_pf_rows(const std::vector<int>& pfs, const double* gain,
+                                     double* g_ampa, bool learn, int pc_begin, int pc_end) {
   if (pfs.empty()) return;
-  if (learn) prepare_ltp(t_ms);
   const double hi = params_.w_max_nS;
   const int* js = pfs.data();
   const int n_js = static_cast<int>(pfs.size());
-  for (int i = 0; i < n_pc_; ++i) {
+  for (int i = pc_begin; i < pc_end; ++i) {
     double* w = &w_[static_cast<size_t>(i) * n_pf_];
+    // The rows are a row's length apart (128 KB at x8): the hardware does not prefetch across
+    // them, and from x4 each row's few lines come from memory. Asking for a later row's lines
+    // now overlaps those waits (no effect on the results).
+    if (prefetch_rows_ && i + kPrefetchRows < pc_end)
+      prefetch_spiking(w + kPrefetchRows * n_pf_, js, n_js);
     const double gi = gain[i];
     double g = g_ampa[i];
     if (learn) {
@@ -211,18 +227,27 @@ double PfPcPlasticity::trace(int pf, double t_ms) const {
 }
 
 void PfPcPlasticity::on_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn) {
-  if (pcs.empty()) return;
+  if (begin_cf_spikes(t_ms, pcs, learn)) cf_ltd_rows(pcs, 0, n_pc_);
+}
+
+bool PfPcPlasticity::begin_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn) {
+  if (pcs.empty()) return false;
   if (t_ms < trace_t_ms_) throw std::logic_error("CF spike before the last PF update");
   if (balanced()) {
     decay_cf_rates(t_ms);
     const double add = 1.0 / (1e3 * params_.ltp_cf_window_s);
     for (int i : pcs) cf_rate_per_ms_[i] += add;
   }
-  if (!learn) return;
+  if (!learn) return false;
   trace_vector(t_ms, &scratch_);
+  return true;
+}
+
+void PfPcPlasticity::cf_ltd_rows(const std::vector<int>& pcs, int pc_begin, int pc_end) {
   const double a = params_.alpha_nS, lo = params_.w_min_nS;
   const double* tr = scratch_.data();
   for (int i : pcs) {
+    if (i < pc_begin || i >= pc_end) continue;  // another part's row
     double* w = &w_[static_cast<size_t>(i) * n_pf_];
     for (int j = 0; j < n_pf_; ++j) w[j] = std::max(lo, w[j] + a * tr[j]);
   }
