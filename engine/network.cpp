@@ -360,6 +360,7 @@ void Network::step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd) {
 SpikeCounts Network::advance_to(double t_ms) {
   counts_ = SpikeCounts{};
   const long long target = std::llround(t_ms / params_.dt_ms);
+  const FlushSubnormals flush;  // engine/float_env.h: silent sources' decays cost no more
   while (step_index_ < target) step();
   return counts_;
 }

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "engine/calibration.h"
+#include "engine/float_env.h"
 #include "engine/gc_state_generator.h"
 #include "engine/io_teacher.h"
 #include "engine/mf_encoder.h"
@@ -186,7 +187,10 @@ class Network {
   template <class Task>
   void run_tasks(int count, Task&& task, bool spread = true) {
     if (pool_ && spread)
-      pool_->run(count, task);
+      pool_->run(count, [&task](int k) {
+        const FlushSubnormals flush;  // a worker's arithmetic as the caller's (advance_to)
+        task(k);
+      });
     else
       for (int k = 0; k < count; ++k) task(k);
   }
