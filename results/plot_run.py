@@ -113,7 +113,7 @@ def mae_figure(run):
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle(describe(summary), fontsize=10)
-    fig.tight_layout()
+    vr.fixed_layout(fig, left=1.0, right=0.15, bottom=0.58, top=0.63, hgap=0.43)
     return fig
 
 
@@ -147,10 +147,16 @@ def last_trial_figure(run):
     ax.set_title(f"last trial ({run['summary']['trials']}): gain {last['gain']:.3f}, "
                  f"phase {vr.phase_text(last['gain'], last['phase_deg'])}, "
                  f"MAE {last['mae_deg_s']:.3g} deg/s", fontsize=10)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)  # outside the curves
+    legend = ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)  # outside
     ax.grid(alpha=0.3)
     fig.suptitle(describe(run["summary"]), fontsize=10)
-    fig.tight_layout()
+    # The right margin holds the legend, as wide as its longest label: measured alone (cheap,
+    # no ticks), it sits 1% of the axes width right of the axes.
+    width = fig.get_size_inches()[0]
+    left, pad = 0.85, 0.1
+    legend_in = legend.get_window_extent(fig.canvas.get_renderer()).width / fig.dpi
+    right = (0.01 * (width - left) + legend_in + pad) / 1.01
+    vr.fixed_layout(fig, left=left, right=right, bottom=0.58, top=0.63)
     return fig
 
 
@@ -179,7 +185,7 @@ def weights_figure(run):
             ax.set_ylabel(pre)
             fig.colorbar(image, ax=ax, label="weight (nS)")
     fig.suptitle(describe(run["summary"]))
-    fig.tight_layout()
+    vr.fixed_layout(fig, left=0.8, right=0.23, bottom=0.58, top=0.65, hgap=0.79, wgap=0.88)
     return fig
 
 
@@ -250,7 +256,7 @@ def activity_figure(run):
                              f"{vr.phase_text(stats['gain'], stats['phase_deg'])}, "
                              f"CF {stats['cf_rate_hz']:.3g} Hz", fontsize=10)
     fig.suptitle(describe(run["summary"]) + "  (blue: agonist, red: antagonist)")
-    fig.tight_layout(rect=(0, 0, 1, 0.985))
+    vr.fixed_layout(fig, left=0.82, right=0.67, bottom=0.54, top=0.9, hgap=0.21, wgap=1.22)
     return fig
 
 
@@ -293,7 +299,8 @@ def realtime_figure(run):
         title += "\ntime per contingency level: " + ", ".join(
             f"{i}: {vr.significant(p)}%" for i, p in enumerate(summary["contingency_percent"]))
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    vr.fixed_layout(fig, left=0.75, right=0.15, bottom=0.58, top=0.6 + 0.17 * title.count("\n"),
+                    hgap=0.45)
     return fig
 
 

@@ -297,7 +297,32 @@ def pyplot():
     matplotlib.use("Agg")
     import matplotlib.pyplot
 
+    # Titles at a fixed height above their axes. No figure has x tick labels on top, so the
+    # automatic placement (axes.titley None) moves no title, but at every layout and draw it
+    # lays out the x tick labels of each axes whose tick labels are hidden (shared axes) once
+    # per title: half of the activity figure's CPU time.
+    matplotlib.rcParams["axes.titley"] = 1.0
     return matplotlib.pyplot
+
+
+def fixed_layout(fig, left, right, bottom, top, hgap=0.0, wgap=0.0):
+    """Places the figure's grid of axes with fixed margins and gaps, all in inches.
+
+    Instead of fig.tight_layout(), which measures every tick label, title and legend of every
+    axes (a whole layout pass on top of the draw's own): the run and batch figures have fixed
+    sizes and labels whose extent their data hardly changes, so margins chosen for the widest
+    labels a figure can show do the same job. tests/experiment/plot_scripts_test.py checks that
+    no text leaves the figure or runs into another text or axes."""
+    width, height = fig.get_size_inches()
+    # The grid plt.subplots made (a colorbar nests its axes in a grid of its own).
+    rows, cols = fig.axes[0].get_subplotspec().get_topmost_subplotspec().get_gridspec() \
+        .get_geometry()
+    inner_w, inner_h = width - left - right, height - bottom - top
+    # subplots_adjust's spaces are fractions of the mean axes width and height.
+    fig.subplots_adjust(left=left / width, right=1.0 - right / width, bottom=bottom / height,
+                        top=1.0 - top / height,
+                        hspace=hgap * rows / (inner_h - hgap * (rows - 1)),
+                        wspace=wgap * cols / (inner_w - wgap * (cols - 1)))
 
 
 def _atomic_target(path):
@@ -309,11 +334,25 @@ def _atomic_target(path):
     return tmp
 
 
+# zlib level of the PNGs: 3 writes the figures in half the time of savefig's 6, as small (RGB).
+PNG_COMPRESS_LEVEL = 3
+
+
 def save_figure(fig, path, dpi=110):
-    """Writes the figure as PNG to a temporary file next to `path`, then renames it over."""
+    """Writes the figure as PNG to a temporary file next to `path`, then renames it over.
+
+    Drawn once on the Agg canvas and written as RGB when the figure is opaque (all of them):
+    savefig's RGBA has a constant alpha channel that costs a quarter of the encoding."""
+    from PIL import Image
+
     tmp = _atomic_target(path)
     try:
-        fig.savefig(tmp, format="png", dpi=dpi)
+        fig.set_dpi(dpi)
+        fig.canvas.draw()
+        pixels = np.asarray(fig.canvas.buffer_rgba())
+        opaque = bool(np.all(pixels[..., 3] == 255))
+        Image.fromarray(pixels[..., :3] if opaque else pixels).save(
+            tmp, format="png", compress_level=PNG_COMPRESS_LEVEL)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
