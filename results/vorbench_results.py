@@ -6,6 +6,7 @@ can exit non-zero with that message.
 """
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -158,6 +159,11 @@ def read_csv(path, columns, optional=(), text_columns=(), allow_empty_rows=False
     if header[:n] != list(columns) or header[n:] != list(optional)[:len(header) - n]:
         expected = ",".join(columns) + "".join(f"[,{c}]" for c in optional)
         raise RunDataError(f"{path}:1: header is '{lines[0]}', expected '{expected}'")
+    if len(lines) < 2 and not allow_empty_rows:
+        raise RunDataError(f"{path}: no data rows after the header (truncated)")
+    fast = _read_columns_fast(lines, header, text_columns)
+    if fast is not None:
+        return fast
     values = {c: [] for c in header}
     for number, line in enumerate(lines[1:], start=2):
         fields = line.split(",")
@@ -175,10 +181,29 @@ def read_csv(path, columns, optional=(), text_columns=(), allow_empty_rows=False
                 except ValueError:
                     raise RunDataError(f"{path}:{number}: column '{name}' has '{field}', "
                                        "not a number") from None
-    if len(lines) < 2 and not allow_empty_rows:
-        raise RunDataError(f"{path}: no data rows after the header (truncated)")
     return {name: np.array(v, dtype=object if name in text_columns else float)
             for name, v in values.items()}
+
+
+def _read_columns_fast(lines, header, text_columns):
+    """read_csv's columns, a column at a time (a spike file has 10^4-10^5 rows): None when any
+    line has the wrong number of fields or any field is not a number (empty, text), so that
+    read_csv's line-by-line reading names the line, and turns empty optional fields into NaN."""
+    n = len(header)
+    commas = set(map(str.count, lines[1:], itertools.repeat(",", len(lines) - 1)))
+    if commas - {n - 1}:
+        return None
+    fields = ",".join(lines[1:]).split(",") if len(lines) > 1 else []
+    columns = {}
+    try:
+        for i, name in enumerate(header):
+            column = fields[i::n]
+            columns[name] = (np.array(column, dtype=object) if name in text_columns
+                             else np.fromiter(map(float, column), dtype=float,
+                                              count=len(column)))
+    except ValueError:
+        return None
+    return columns
 
 
 def motion_columns(header):
@@ -229,7 +254,9 @@ def read_spikes(path):
     data = read_csv(path, SPIKE_COLUMNS, text_columns=("population",), allow_empty_rows=True)
     populations, neurons = data["population"], data["neuron"]
     known = np.isin(populations, list(POPULATIONS))
-    sizes = np.array([POPULATIONS.get(p, 0) for p in populations])
+    sizes = np.zeros(len(populations))
+    for population, size in POPULATIONS.items():
+        sizes[populations == population] = size
     valid = known & (neurons >= 0) & (neurons < sizes) & (neurons == np.floor(neurons))
     if not np.all(valid):
         i = int(np.argmin(valid))
