@@ -185,7 +185,7 @@ def weights_figure(run):
             ax.set_ylabel(pre)
             fig.colorbar(image, ax=ax, label="weight (nS)")
     fig.suptitle(describe(run["summary"]))
-    vr.fixed_layout(fig, left=0.8, right=0.23, bottom=0.58, top=0.65, hgap=0.79, wgap=0.88)
+    vr.fixed_layout(fig, left=0.8, right=0.32, bottom=0.58, top=0.65, hgap=0.79, wgap=1.0)
     return fig
 
 

@@ -377,9 +377,11 @@ def save_figure(fig, path, dpi=110):
         fig.set_dpi(dpi)
         fig.canvas.draw()
         pixels = np.asarray(fig.canvas.buffer_rgba())
-        opaque = bool(np.all(pixels[..., 3] == 255))
-        Image.fromarray(pixels[..., :3] if opaque else pixels).save(
-            tmp, format="png", compress_level=PNG_COMPRESS_LEVEL)
+        image = Image.frombuffer("RGBA", (pixels.shape[1], pixels.shape[0]), pixels, "raw",
+                                 "RGBA", 0, 1)
+        if image.getextrema()[3][0] == 255:  # opaque: the alpha channel says nothing
+            image = image.convert("RGB")
+        image.save(tmp, format="png", compress_level=PNG_COMPRESS_LEVEL)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

@@ -12,7 +12,7 @@ gtest_discover_tests(experiment_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 6
 
 # The plotting scripts (results/plot_run.py, results/plot_batch.py), run by Debian's Python, which
 # has python3-matplotlib (a `python3` earlier on PATH may not).
-foreach(suite PlotRun PlotErrors PlotBatch RunFigurePanels Helpers)
+foreach(suite PlotRun PlotErrors PlotBatch RunFigurePanels FigureLayout Helpers)
   add_test(NAME plot_scripts.${suite}
            COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/plot_scripts_test.py" ${suite})
   set_tests_properties(plot_scripts.${suite} PROPERTIES LABELS unit TIMEOUT 300)

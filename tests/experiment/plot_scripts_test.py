@@ -188,6 +188,148 @@ class RunFigurePanels(unittest.TestCase):
             plot_run.plt.close(fig)
 
 
+def drawn_texts(fig):
+    """(text, bounding box in pixels, the axes it belongs to or None) of every text the figure
+    draws: titles, axis labels, the tick labels of the ticks in view, offset texts, legends."""
+    renderer = fig.canvas.get_renderer()
+    texts = []
+
+    def add(text, ax):
+        if text.get_visible() and text.get_text():
+            texts.append((text, text.get_window_extent(renderer), ax))
+
+    fig.canvas.draw()
+    for text in fig.texts:  # the suptitle
+        add(text, None)
+    for ax in fig.axes:
+        add(ax.title, ax)
+        for axis in (ax.xaxis, ax.yaxis):
+            if not axis.get_visible():
+                continue
+            add(axis.label, ax)
+            add(axis.offsetText, ax)
+            low, high = sorted(axis.get_view_interval())
+            slack = 1e-9 * (high - low)
+            for tick, loc in zip(axis.get_major_ticks(), axis.get_majorticklocs()):
+                if low - slack <= loc <= high + slack:
+                    add(tick.label1, ax)
+                    add(tick.label2, ax)
+        legend = ax.get_legend()
+        if legend is not None:
+            for text in legend.get_texts():
+                add(text, ax)
+    return texts
+
+
+def overlap(a, b, tolerance=0.5):
+    """Whether two pixel boxes overlap by more than `tolerance` pixels both ways."""
+    return (min(a.x1, b.x1) - max(a.x0, b.x0) > tolerance
+            and min(a.y1, b.y1) - max(a.y0, b.y0) > tolerance)
+
+
+class FigureLayout(unittest.TestCase):
+    """The run figures' fixed margins (vr.fixed_layout) hold their widest labels: on ordinary,
+    tiny and huge values no text leaves the figure, runs into another text, or into an axes it
+    does not belong to (a twin axes shares its parent's box)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="plot_layout_test_")
+        cls.run_dir = os.path.join(cls.tmp, "h150")
+        make_run(cls.run_dir, "h150", BATCH["h150"], trials=60)
+        cls.data = figure_run(cls.run_dir)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp)
+
+    def scaled(self, trial_scale, trace_scale, weight_scale):
+        data = dict(self.data)
+        data["trials"] = dict(data["trials"])
+        for column in ("mae_deg_s", "slip_flow_deg_s"):
+            data["trials"][column] = data["trials"][column] * trial_scale
+        for part in ("first", "last"):
+            trace = dict(data[f"trace_{part}"])
+            for column in ("head_vel_deg_s", "eye_vel_deg_s", "error_deg_s",
+                           "cerebellar_output_deg_s"):
+                trace[column] = trace[column] * trace_scale
+            data[f"trace_{part}"] = trace
+        for name in ("pfpc_start", "pfpc_end", "mfvn_start", "mfvn_end"):
+            data[name] = data[name] * weight_scale
+        return data
+
+    def layout_faults(self, fig, what):
+        """What is wrong with the figure's layout, one line per fault."""
+        texts = drawn_texts(fig)
+        self.assertGreater(len(texts), 10, what)
+        width, height = fig.canvas.get_width_height()
+        boxes = {ax: ax.get_window_extent() for ax in fig.axes}  # twins share one box
+        faults = []
+        for text, box, ax in texts:
+            label = f"{what}: '{text.get_text()}'"
+            if not (box.x0 >= -0.5 and box.y0 >= -0.5 and box.x1 <= width + 0.5
+                    and box.y1 <= height + 0.5):
+                faults.append(f"{label} leaves the figure ({width}x{height}): {box.extents}")
+            own = boxes[ax].bounds if ax is not None else None
+            for other, other_box in boxes.items():
+                if other is not ax and not (own is not None
+                                            and np.allclose(own, other_box.bounds)) \
+                        and overlap(box, other_box):
+                    faults.append(f"{label} runs into the axes at {other_box.bounds}")
+        for i, (text, box, _) in enumerate(texts):
+            for other, other_box, _ in texts[i + 1:]:
+                if overlap(box, other_box):
+                    faults.append(f"{what}: '{text.get_text()}' and '{other.get_text()}' "
+                                  "overlap")
+        return faults
+
+    def check_layout(self, fig, what):
+        faults = self.layout_faults(fig, what)
+        self.assertEqual(faults, [], "\n".join(faults))
+
+    def test_no_text_is_clipped_or_overlaps(self):
+        cases = {"as generated": (1.0, 1.0, 1.0), "tiny values": (1e-3, 1e-3, 1e-3),
+                 "huge values": (30.0, 20.0, 300.0)}
+        figures = ("mae", "last_trial", "weights", "activity", "realtime")
+        faults = []
+        for case, scales in cases.items():
+            data = self.scaled(*scales)
+            for name in figures:
+                fig = getattr(plot_run, name + "_figure")(data)
+                try:
+                    faults += self.layout_faults(fig, f"{name}.png, {case}")
+                finally:
+                    plot_run.plt.close(fig)
+        self.assertEqual(faults, [], "\n".join(faults))
+
+    def test_the_widest_legend_fits_beside_the_last_trial(self):
+        trace = dict(self.data["trace_last"])
+        stuck = np.arange(trace["t_s"].size) % 100 < 40  # five stretches of 80 ms
+        trace["eye_vel_deg_s"] = np.where(stuck, 0.0, trace["eye_vel_deg_s"])
+        trace["cerebellar_output_deg_s"] = np.where(stuck, 40.0,
+                                                    trace["cerebellar_output_deg_s"])
+        fig = plot_run.last_trial_figure(dict(self.data, trace_last=trace))
+        try:
+            self.assertIn("eye at its joint limit (still while commanded), 400 ms",
+                          legend_texts(fig.axes[0]))
+            self.check_layout(fig, "last_trial.png, stuck eye")
+        finally:
+            plot_run.plt.close(fig)
+
+    def test_the_png_holds_the_drawn_pixels(self):
+        fig = plot_run.mae_figure(self.data)
+        path = os.path.join(self.tmp, "mae.png")
+        try:
+            vr.save_figure(fig, path)
+            drawn = np.array(fig.canvas.buffer_rgba())
+        finally:
+            plot_run.plt.close(fig)
+        decoded = matplotlib.image.imread(path)  # PNG decoded by matplotlib's reader
+        self.assertEqual(decoded.shape, drawn.shape[:2] + (3,))  # RGB: the figure is opaque
+        self.assertTrue(np.all(drawn[..., 3] == 255))
+        np.testing.assert_array_equal(np.round(decoded * 255).astype(np.uint8), drawn[..., :3])
+
+
 class Helpers(unittest.TestCase):
     """vorbench_results' helpers on data with a known answer."""
 
