@@ -299,8 +299,8 @@ def realtime_figure(run):
         title += "\ntime per contingency level: " + ", ".join(
             f"{i}: {vr.significant(p)}%" for i, p in enumerate(summary["contingency_percent"]))
     fig.suptitle(title, fontsize=10)
-    vr.fixed_layout(fig, left=0.75, right=0.15, bottom=0.58, top=0.6 + 0.17 * title.count("\n"),
-                    hgap=0.45)
+    vr.fixed_layout(fig, left=0.75, right=0.15, bottom=0.58, top=0.44 + 0.16 * title.count("\n"),
+                    hgap=0.4)
     return fig
 
 

@@ -300,6 +300,12 @@ class FigureLayout(unittest.TestCase):
                     faults += self.layout_faults(fig, f"{name}.png, {case}")
                 finally:
                     plot_run.plt.close(fig)
+        summary = dict(self.data["summary"], contingency_percent=None)  # a one-line title
+        fig = plot_run.realtime_figure(dict(self.data, summary=summary))
+        try:
+            faults += self.layout_faults(fig, "realtime.png, no contingency levels")
+        finally:
+            plot_run.plt.close(fig)
         self.assertEqual(faults, [], "\n".join(faults))
 
     def test_the_widest_legend_fits_beside_the_last_trial(self):
