@@ -6,6 +6,7 @@ can exit non-zero with that message.
 """
 
 import argparse
+import gc
 import itertools
 import json
 import math
@@ -408,6 +409,18 @@ def write_text(path, text):
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+def exit_after(main):
+    """Runs a figure script's main() and exits with its status, the cyclic garbage collector off
+    and the interpreter's teardown skipped: a script makes a few figures and ends, and
+    collecting and then freeing matplotlib's many small objects cost an eighth of its CPU time
+    (memory grows by ~20 MB). An exception still ends the script the ordinary way."""
+    gc.disable()
+    status = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
 
 
 def directory_argument(doc, name, help_text, argv=None):
