@@ -154,7 +154,7 @@ def last_trial_figure(run):
     # no ticks), it sits 1% of the axes width right of the axes.
     width = fig.get_size_inches()[0]
     left, pad = 0.85, 0.1
-    legend_in = legend.get_window_extent(fig.canvas.get_renderer()).width / fig.dpi
+    legend_in = legend.get_window_extent().width / fig.dpi
     right = (0.01 * (width - left) + legend_in + pad) / 1.01
     vr.fixed_layout(fig, left=left, right=right, bottom=0.58, top=0.63)
     return fig

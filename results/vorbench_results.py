@@ -380,7 +380,7 @@ def save_figure(fig, path, dpi=110):
         pixels = np.asarray(fig.canvas.buffer_rgba())
         image = Image.frombuffer("RGBA", (pixels.shape[1], pixels.shape[0]), pixels, "raw",
                                  "RGBA", 0, 1)
-        if image.getextrema()[3][0] == 255:  # opaque: the alpha channel says nothing
+        if pixels[..., 3].min() == 255:  # opaque: the alpha channel says nothing
             image = image.convert("RGB")
         image.save(tmp, format="png", compress_level=PNG_COMPRESS_LEVEL)
         os.replace(tmp, path)
