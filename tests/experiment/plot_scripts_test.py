@@ -7,6 +7,7 @@ checked for size and content; summary.md's verdicts are checked against the crit
 the values the generator chose.
 """
 
+import csv
 import os
 import shutil
 import subprocess
@@ -116,12 +117,13 @@ def legend_texts(ax):
     return [t.get_text() for t in legend.get_texts()] if legend else []
 
 
-class RunFigurePanels(unittest.TestCase):
-    """The figures built in-process: their panels, legends, masks and shading."""
+class SlipRunFigures:
+    """A synthetic 60-trial h150 run with the flow's slip and realtime.csv, loaded as the
+    figures draw it (cls.data), in a temporary folder (cls.tmp)."""
 
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix="plot_panels_test_")
+        cls.tmp = tempfile.mkdtemp(prefix="plot_figures_test_")
         cls.slip_run = os.path.join(cls.tmp, "h150")
         make_run(cls.slip_run, "h150", BATCH["h150"], trials=60)
         cls.data = figure_run(cls.slip_run)
@@ -129,6 +131,10 @@ class RunFigurePanels(unittest.TestCase):
     @classmethod
     def tearDownClass(cls):
         shutil.rmtree(cls.tmp)
+
+
+class RunFigurePanels(SlipRunFigures, unittest.TestCase):
+    """The figures built in-process: their panels, legends, masks and shading."""
 
     def test_mae_figure_has_mae_gain_and_phase_panels_with_bands(self):
         fig = plot_run.mae_figure(self.data)
@@ -227,21 +233,10 @@ def overlap(a, b, tolerance=0.5):
             and min(a.y1, b.y1) - max(a.y0, b.y0) > tolerance)
 
 
-class FigureLayout(unittest.TestCase):
+class FigureLayout(SlipRunFigures, unittest.TestCase):
     """The run figures' fixed margins (vr.fixed_layout) hold their widest labels: on ordinary,
     tiny and huge values no text leaves the figure, runs into another text, or into an axes it
     does not belong to (a twin axes shares its parent's box)."""
-
-    @classmethod
-    def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix="plot_layout_test_")
-        cls.run_dir = os.path.join(cls.tmp, "h150")
-        make_run(cls.run_dir, "h150", BATCH["h150"], trials=60)
-        cls.data = figure_run(cls.run_dir)
-
-    @classmethod
-    def tearDownClass(cls):
-        shutil.rmtree(cls.tmp)
 
     def scaled(self, trial_scale, trace_scale, weight_scale):
         data = dict(self.data)
@@ -358,6 +353,33 @@ class Helpers(unittest.TestCase):
         self.assertEqual(vr.significant(0.9667933401), "0.967")
         self.assertEqual(vr.significant(37.5), "37.5")
         self.assertEqual(vr.significant(None), "n/a")
+
+    def test_read_csv_agrees_with_the_csv_module(self):
+        rng = np.random.default_rng(3)
+        rows = [(f"{rng.uniform(0, 1):.9g}", rng.choice(["MF", "GC", "PC"]),
+                 f"{int(rng.integers(0, 100))}") for _ in range(2000)]
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "spikes.csv")
+            with open(path, "w") as f:
+                f.write("t_s,population,neuron\n" + "".join(",".join(r) + "\n" for r in rows))
+            with open(path, newline="") as f:
+                reference = list(csv.reader(f))[1:]
+            data = vr.read_csv(path, ["t_s", "population", "neuron"],
+                               text_columns=("population",))
+            np.testing.assert_array_equal(data["t_s"], [float(r[0]) for r in reference])
+            self.assertEqual(list(data["population"]), [r[1] for r in reference])
+            np.testing.assert_array_equal(data["neuron"], [float(r[2]) for r in reference])
+            # An empty optional field (a trial without a flow measurement) is NaN.
+            with open(path, "w") as f:
+                f.write("a,b\n1,2\n3,\n")
+            data = vr.read_csv(path, ["a"], optional=["b"])
+            np.testing.assert_array_equal(data["a"], [1.0, 3.0])
+            self.assertEqual(data["b"][0], 2.0)
+            self.assertTrue(np.isnan(data["b"][1]))
+            with open(path, "w") as f:  # a short line is named, however many lines pass
+                f.write("a,b\n" + "1,2\n" * 500 + "3\n" + "4,5\n")
+            with self.assertRaisesRegex(vr.RunDataError, r"spikes.csv:502: 1 fields, expected 2"):
+                vr.read_csv(path, ["a", "b"])
 
     def test_limit_stretches(self):
         t = np.arange(0, 1, 0.002)
