@@ -328,7 +328,7 @@ def pyplot():
     # Titles at a fixed height above their axes. No figure has x tick labels on top, so the
     # automatic placement (axes.titley None) moves no title, but at every layout and draw it
     # lays out the x tick labels of each axes whose tick labels are hidden (shared axes) once
-    # per title: half of the activity figure's CPU time.
+    # per title: a quarter of the activity figure's function calls.
     matplotlib.rcParams["axes.titley"] = 1.0
     return matplotlib.pyplot
 
@@ -337,9 +337,9 @@ def fixed_layout(fig, left, right, bottom, top, hgap=0.0, wgap=0.0):
     """Places the figure's grid of axes with fixed margins and gaps, all in inches.
 
     Instead of fig.tight_layout(), which measures every tick label, title and legend of every
-    axes (a whole layout pass on top of the draw's own): the run and batch figures have fixed
-    sizes and labels whose extent their data hardly changes, so margins chosen for the widest
-    labels a figure can show do the same job. tests/experiment/plot_scripts_test.py checks that
+    axes (a whole layout pass on top of the draw's own): the run figures have fixed sizes and
+    labels whose extent their data hardly changes, so margins chosen for the widest labels a
+    figure can show do the same job. tests/experiment/plot_scripts_test.py checks that
     no text leaves the figure or runs into another text or axes."""
     width, height = fig.get_size_inches()
     # The grid plt.subplots made (a colorbar nests its axes in a grid of its own).
@@ -362,7 +362,8 @@ def _atomic_target(path):
     return tmp
 
 
-# zlib level of the PNGs: 3 writes the figures in half the time of savefig's 6, as small (RGB).
+# zlib level of the PNGs: with RGB, 3 writes the figures in half the time of savefig's RGBA at
+# 6, as small.
 PNG_COMPRESS_LEVEL = 3
 
 
