@@ -176,6 +176,31 @@ struct PcUpdate {
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
+// The fast path's constants in single precision (see pc_fast_substep).
+struct PcFastConstants {
+  float g_leak, leak_drive, g_ca_max, g_m_max, e_ca, e_m, e_ampa, e_gaba, h_per_c;
+  PcFastConstants(const PcReducedParams& p, double hs)
+      : g_leak(static_cast<float>(p.g_leak_mS_cm2)),
+        leak_drive(static_cast<float>(p.g_leak_mS_cm2 * p.e_leak_mV)),
+        g_ca_max(static_cast<float>(p.g_ca_mS_cm2)),
+        g_m_max(static_cast<float>(p.g_m_mS_cm2)),
+        e_ca(static_cast<float>(p.e_ca_mV)),
+        e_m(static_cast<float>(p.e_m_mV)),
+        e_ampa(static_cast<float>(p.e_ampa_mV)),
+        e_gaba(static_cast<float>(p.e_gaba_mV)),
+        h_per_c(static_cast<float>(hs / p.c_m_uF_cm2)) {}
+};
+
+// The voltage change of one exponential-Euler sub-step (eq. 18) in single precision, the gates'
+// conductances g_ca, g_m and the synaptic ones ge, gi (mS/cm2) given.
+[[gnu::always_inline]] inline float pc_fast_dv(const PcFastConstants& k, float vf, float g_ca,
+                                               float g_m, float ge, float gi) {
+  const float g_total = k.g_leak + g_ca + g_m + ge + gi;
+  const float v_inf =
+      (k.leak_drive + g_ca * k.e_ca + g_m * k.e_m + ge * k.e_ampa + gi * k.e_gaba) / g_total;
+  return (v_inf - vf) * one_minus_exp_neg_f(k.h_per_c * g_total);
+}
+
 // One fast-path membrane sub-step of every cell (the loop that must vectorise: raw restrict
 // pointers and the parameters by value); accumulates the sub-step mean voltages. The change is
 // computed in single precision (16 cells per AVX-512 vector instead of 8) and added to the
@@ -184,32 +209,48 @@ struct PcUpdate {
 // kFirst: the step's first sub-step, from v_start into v_sub, starting the sums (no copy and
 // clear before it); otherwise v_sub in place.
 template <bool kFirst>
-void pc_fast_substep(const PcReducedParams p, int n, double hs, double fe, double fi,
+void pc_fast_substep(const PcFastConstants k, int n, double fe, double fi,
                      const double* __restrict v_start, double* __restrict v_sub,
                      double* __restrict v_sum, double* __restrict dv_last,
                      const double* __restrict c, const double* __restrict m,
                      const double* __restrict ga, const double* __restrict gg) {
-  const float g_leak = static_cast<float>(p.g_leak_mS_cm2),
-              leak_drive = static_cast<float>(p.g_leak_mS_cm2 * p.e_leak_mV),
-              g_ca_max = static_cast<float>(p.g_ca_mS_cm2),
-              g_m_max = static_cast<float>(p.g_m_mS_cm2), e_ca = static_cast<float>(p.e_ca_mV),
-              e_m = static_cast<float>(p.e_m_mV), e_ampa = static_cast<float>(p.e_ampa_mV),
-              e_gaba = static_cast<float>(p.e_gaba_mV),
-              h_per_c = static_cast<float>(hs / p.c_m_uF_cm2), fe_f = static_cast<float>(fe),
-              fi_f = static_cast<float>(fi);
+  const float fe_f = static_cast<float>(fe), fi_f = static_cast<float>(fi);
   for (int i = 0; i < n; ++i) {
     const double v = kFirst ? v_start[i] : v_sub[i];
-    const float vf = static_cast<float>(v), cf = static_cast<float>(c[i]);
-    const float g_ca = g_ca_max * cf * cf, g_m = g_m_max * static_cast<float>(m[i]);
-    const float ge = static_cast<float>(ga[i]) * fe_f, gi = static_cast<float>(gg[i]) * fi_f;
-    const float g_total = g_leak + g_ca + g_m + ge + gi;
-    const float v_inf =
-        (leak_drive + g_ca * e_ca + g_m * e_m + ge * e_ampa + gi * e_gaba) / g_total;
-    const float dv = (v_inf - vf) * one_minus_exp_neg_f(h_per_c * g_total);
+    const float cf = static_cast<float>(c[i]);
+    const float g_ca = k.g_ca_max * cf * cf, g_m = k.g_m_max * static_cast<float>(m[i]);
+    const float dv = pc_fast_dv(k, static_cast<float>(v), g_ca, g_m,
+                                static_cast<float>(ga[i]) * fe_f, static_cast<float>(gg[i]) * fi_f);
     const double mean = v + 0.5 * static_cast<double>(dv);  // (v + v1) / 2 of the sub-step
     v_sum[i] = kFirst ? mean : v_sum[i] + mean;
     dv_last[i] = dv;
     v_sub[i] = v + dv;
+  }
+}
+
+// Two sub-steps of every cell in one pass, the first from v_start (a step of two sub-steps,
+// the default): the same arithmetic per cell as pc_fast_substep<true> then <false>, so the same
+// bits, with the cell's voltage, gates and conductances kept in registers between the two.
+void pc_fast_substep_pair(const PcFastConstants k, int n, double fe0, double fi0, double fe1,
+                          double fi1, const double* __restrict v_start, double* __restrict v_sub,
+                          double* __restrict v_sum, double* __restrict dv_last,
+                          const double* __restrict c, const double* __restrict m,
+                          const double* __restrict ga, const double* __restrict gg) {
+  const float fe0_f = static_cast<float>(fe0), fi0_f = static_cast<float>(fi0),
+              fe1_f = static_cast<float>(fe1), fi1_f = static_cast<float>(fi1);
+  for (int i = 0; i < n; ++i) {
+    const double v0 = v_start[i];
+    const float cf = static_cast<float>(c[i]);
+    const float g_ca = k.g_ca_max * cf * cf, g_m = k.g_m_max * static_cast<float>(m[i]);
+    const float ga_f = static_cast<float>(ga[i]), gg_f = static_cast<float>(gg[i]);
+    const float dv0 = pc_fast_dv(k, static_cast<float>(v0), g_ca, g_m, ga_f * fe0_f, gg_f * fi0_f);
+    const double mean0 = v0 + 0.5 * static_cast<double>(dv0);
+    const double v1 = v0 + dv0;
+    const float dv1 = pc_fast_dv(k, static_cast<float>(v1), g_ca, g_m, ga_f * fe1_f, gg_f * fi1_f);
+    const double mean1 = v1 + 0.5 * static_cast<double>(dv1);
+    v_sum[i] = mean0 + mean1;
+    dv_last[i] = dv1;
+    v_sub[i] = v1 + dv1;
   }
 }
 
@@ -253,13 +294,19 @@ void PcReducedLayer::step(double t_ms, std::vector<int>* spiking,
   // Taking the voltage from this step (not extrapolated from the last) matters: PF volleys
   // make V jump at the start of a step.
   // Sub-steps outside, cells inside, so that the cell loop vectorises.
-  for (int s = 0; s < k; ++s) {
-    const double fe = nS_to_mS_cm2_ * ampa_sub_.average * sub_decay_ampa_[s],
-                 fi = nS_to_mS_cm2_ * gaba_sub_.average * sub_decay_gaba_[s];
-    (s == 0 ? pc_fast_substep<true> : pc_fast_substep<false>)(p, n, hs, fe, fi, v_mV.data(),
-                                                              v_next_.data(), v_sum_.data(),
-                                                              dv_last_.data(), c.data(), m.data(),
-                                                              g_ampa_nS.data(), g_gaba_nS.data());
+  const PcFastConstants fast(p, hs);
+  auto fe = [&](int s) { return nS_to_mS_cm2_ * ampa_sub_.average * sub_decay_ampa_[s]; };
+  auto fi = [&](int s) { return nS_to_mS_cm2_ * gaba_sub_.average * sub_decay_gaba_[s]; };
+  if (k == 2) {
+    pc_fast_substep_pair(fast, n, fe(0), fi(0), fe(1), fi(1), v_mV.data(), v_next_.data(),
+                         v_sum_.data(), dv_last_.data(), c.data(), m.data(), g_ampa_nS.data(),
+                         g_gaba_nS.data());
+  } else {
+    for (int s = 0; s < k; ++s)
+      (s == 0 ? pc_fast_substep<true> : pc_fast_substep<false>)(fast, n, fe(s), fi(s), v_mV.data(),
+                                                                v_next_.data(), v_sum_.data(),
+                                                                dv_last_.data(), c.data(), m.data(),
+                                                                g_ampa_nS.data(), g_gaba_nS.data());
   }
   // Both gates relaxed over the whole step at the step's mean voltage (the tables' decay is for
   // one step; they share one grid, so the voltage is located once).
