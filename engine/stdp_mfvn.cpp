@@ -5,6 +5,7 @@
 
 #include "common/param_registry.h"
 #include "engine/fast_math.h"
+#include "engine/huge_pages.h"
 #include "engine/membrane.h"
 
 namespace vorbench {
@@ -59,7 +60,7 @@ MfVnPlasticity::MfVnPlasticity(const MfVnRuleParams& params, int n_mf, int n_vn,
   params_.validate();
   require_param(w0 >= params_.w_min_nS && w0 <= params_.w_max_nS, "network.mfvn_w_initial_nS", w0,
                 "must lie within the MF-VN weight range");
-  w_.assign(static_cast<size_t>(n_mf) * n_vn, w0);
+  assign_on_huge_pages(&w_, static_cast<size_t>(n_mf) * n_vn, w0);
   prefetch_rows_ = w_.size() >= kPrefetchFromWeights;
 }
 

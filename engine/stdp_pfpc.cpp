@@ -7,6 +7,7 @@
 
 #include "common/param_registry.h"
 #include "engine/fast_math.h"
+#include "engine/huge_pages.h"
 #include "engine/membrane.h"
 
 namespace vorbench {
@@ -71,7 +72,7 @@ PfPcPlasticity::PfPcPlasticity(const PfPcRuleParams& params, int n_pf, int n_pc,
     coeff_[m] = f * kSin10Coefficients[m] / 1024.0;
     rate_[m] = std::complex<double>(-1.0, 2.0 * m) / tau_ms_;
   }
-  w_.assign(static_cast<size_t>(n_pf) * n_pc, w0);
+  assign_on_huge_pages(&w_, static_cast<size_t>(n_pf) * n_pc, w0);
   prefetch_rows_ = w_.size() >= kPrefetchFromWeights;
   trace_re_.assign(static_cast<size_t>(kModes) * n_pf, 0.0);
   trace_im_.assign(static_cast<size_t>(kModes) * n_pf, 0.0);

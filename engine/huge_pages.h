@@ -1,0 +1,23 @@
+// Large weight matrices on transparent huge pages.
+//
+// At network.scale 8 the PF-PC weights are 205 MB, stored a PC's row after another (128 KB
+// apart). A GC spike reads one entry per row: every row is another 4 KB page, and with 4 KB
+// pages the 50,000 pages of the matrix overflow the CPU's TLB (~2,000 entries), so each access
+// also walks the page tables. On 2 MB pages the matrix is ~100 entries. Linux gives an
+// allocation huge pages when it is advised so (madvise MADV_HUGEPAGE; the kernel's
+// transparent_hugepage "madvise" mode, Debian's default) before its pages are first touched.
+// Where the kernel does not, nothing changes but the speed.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+namespace vorbench {
+
+// Matrices from this size on are advised (at x1 the PF-PC weights are 3.2 MB and in the caches).
+constexpr std::size_t kHugePagesFromBytes = std::size_t{16} << 20;
+
+// v = n copies of value, its storage advised for huge pages first when it is large.
+void assign_on_huge_pages(std::vector<double>* v, std::size_t n, double value);
+
+}  // namespace vorbench
