@@ -14,8 +14,9 @@
 
 namespace vorbench {
 
-// Matrices from this size on are advised (at x1 the PF-PC weights are 3.2 MB and in the caches).
-constexpr std::size_t kHugePagesFromBytes = std::size_t{16} << 20;
+// Matrices from this size on are advised (at x1 the PF-PC weights are 3.2 MB and in the caches;
+// the MF-VN weights are 10 MB at x8).
+constexpr std::size_t kHugePagesFromBytes = std::size_t{4} << 20;
 
 // v = n copies of value, its storage advised for huge pages first when it is large.
 void assign_on_huge_pages(std::vector<double>* v, std::size_t n, double value);
