@@ -60,13 +60,15 @@ def load_run(run_dir):
 
 def mae_figure(run):
     """MAE, gain and phase per trial, one panel each, trials on a shared axis; the optical-flow
-    slip beside the MAE when measured; the share of samples at a joint limit when trials.csv
-    has it. Returns the figure."""
+    slip beside the MAE when measured; the share of samples with an eye at its joint limit when
+    any trial reached it. Returns the figure."""
     summary, trials = run["summary"], run["trials"]
     k = trials["trial"]
     slip = trials.get("slip_flow_deg_s")
     measured = slip is not None and np.any(np.isfinite(slip))
-    limit = trials.get("limit_fraction")
+    limit = trials.get("eye_limit_fraction")
+    if limit is not None and not np.any(np.nan_to_num(limit) > 0):
+        limit = None  # no trial reached a limit (or the run has no eye columns)
     rows = 4 if limit is not None else 3
     fig, axes = plt.subplots(rows, 1, figsize=(8, 2.6 * rows + 0.6), sharex=True)
     ax = axes[0]
@@ -106,6 +108,7 @@ def mae_figure(run):
         ax.plot(k, 100.0 * limit, color="tab:orange", lw=1.2,
                 label="samples with the eye at its joint limit")
         ax.set_ylabel("at the limit (%)")
+        ax.set_title("eye at its joint limit per trial", fontsize=10)
         ax.set_ylim(bottom=0)
         ax.legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("trial")

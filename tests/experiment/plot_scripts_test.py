@@ -157,6 +157,26 @@ class RunFigurePanels(SlipRunFigures, unittest.TestCase):
         finally:
             plot_run.plt.close(fig)
 
+    def test_mae_figure_shows_the_share_at_the_eye_limit_when_a_trial_reached_it(self):
+        trials = dict(self.data["trials"])
+        n = len(trials["trial"])
+        share = np.zeros(n)
+        share[n // 2:] = 0.25  # the second half of the run at the limit a quarter of the time
+        for values, panels in ((None, 3), (np.zeros(n), 3), (np.full(n, np.nan), 3),
+                               (share, 4)):
+            trials.pop("eye_limit_fraction", None)
+            if values is not None:
+                trials["eye_limit_fraction"] = values
+            fig = plot_run.mae_figure(dict(self.data, trials=trials))
+            try:
+                self.assertEqual(len(fig.axes), panels, values)
+                if panels == 4:
+                    self.assertEqual(fig.axes[3].get_ylabel(), "at the limit (%)")
+                    np.testing.assert_array_equal(fig.axes[3].get_lines()[0].get_ydata(),
+                                                  100.0 * share)
+            finally:
+                plot_run.plt.close(fig)
+
     def test_last_trial_shades_the_stretch_where_the_eye_is_stuck(self):
         trace = dict(self.data["trace_last"])
         eye = trace["eye_vel_deg_s"].copy()
