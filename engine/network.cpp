@@ -333,8 +333,9 @@ void Network::step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd) {
       const int part = k - 3;
       int b0, b1;
       if (pfpc_ltd) {
-        ThreadPool::split(pfpc_.n_pc(), parts_, part, &b0, &b1);
-        pfpc_.cf_ltd_rows(io_delivered_, b0, b1);
+        // By PFs, in whole cache lines (8 weights) so that no two parts write one line.
+        ThreadPool::split(pfpc_.n_pf() / 8, parts_, part, &b0, &b1);
+        pfpc_.cf_ltd_columns(io_delivered_, 8 * b0, part + 1 == parts_ ? pfpc_.n_pf() : 8 * b1);
       }
       if (profile) task_ns_[k] += elapsed_ns(mark);
       if (mfvn_ltd) {

@@ -195,7 +195,7 @@ void PfPcPlasticity::on_pf_spikes(double t_ms, const std::vector<int>& pfs, bool
   }
 }
 
-void PfPcPlasticity::trace_vector(double t_ms, std::vector<double>* out) const {
+void PfPcPlasticity::trace_vector(double t_ms, int pf_begin, int pf_end, double* out) const {
   const double dt = t_ms - frame_t_ms_;
   double qr[kModes], qi[kModes];
   const double* re[kModes];
@@ -208,8 +208,8 @@ void PfPcPlasticity::trace_vector(double t_ms, std::vector<double>* out) const {
     im[m] = &trace_im_[static_cast<size_t>(m) * n_pf_];
   }
   // All modes in one pass over the PFs (the sum per PF in mode order from 0, as mode by mode).
-  double* __restrict o = out->data();
-  for (int j = 0; j < n_pf_; ++j) {
+  double* __restrict o = out;
+  for (int j = pf_begin; j < pf_end; ++j) {
     double sum = 0.0;
     for (int m = 0; m < kModes; ++m) sum += qr[m] * re[m][j] - qi[m] * im[m][j];
     o[j] = sum;
@@ -228,7 +228,7 @@ double PfPcPlasticity::trace(int pf, double t_ms) const {
 }
 
 void PfPcPlasticity::on_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn) {
-  if (begin_cf_spikes(t_ms, pcs, learn)) cf_ltd_rows(pcs, 0, n_pc_);
+  if (begin_cf_spikes(t_ms, pcs, learn)) cf_ltd_columns(pcs, 0, n_pf_);
 }
 
 bool PfPcPlasticity::begin_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn) {
@@ -240,17 +240,17 @@ bool PfPcPlasticity::begin_cf_spikes(double t_ms, const std::vector<int>& pcs, b
     for (int i : pcs) cf_rate_per_ms_[i] += add;
   }
   if (!learn) return false;
-  trace_vector(t_ms, &scratch_);
+  ltd_t_ms_ = t_ms;  // the PF traces do not change before the LTD parts run
   return true;
 }
 
-void PfPcPlasticity::cf_ltd_rows(const std::vector<int>& pcs, int pc_begin, int pc_end) {
+void PfPcPlasticity::cf_ltd_columns(const std::vector<int>& pcs, int pf_begin, int pf_end) {
+  trace_vector(ltd_t_ms_, pf_begin, pf_end, scratch_.data());
   const double a = params_.alpha_nS, lo = params_.w_min_nS;
   const double* tr = scratch_.data();
   for (int i : pcs) {
-    if (i < pc_begin || i >= pc_end) continue;  // another part's row
     double* w = &w_[static_cast<size_t>(i) * n_pf_];
-    for (int j = 0; j < n_pf_; ++j) w[j] = std::max(lo, w[j] + a * tr[j]);
+    for (int j = pf_begin; j < pf_end; ++j) w[j] = std::max(lo, w[j] + a * tr[j]);
   }
 }
 

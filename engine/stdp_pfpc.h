@@ -91,11 +91,12 @@ class PfPcPlasticity {
   // CF spikes at t_ms on the listed PCs: LTD alpha * trace_j(t_ms) on each of their PF weights
   // when `learn`; the running CF rates of the balanced LTP count them either way.
   void on_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn = true);
-  // on_cf_spikes in parts: begin_cf_spikes once (the rates, and the traces when it returns true),
-  // then, when it returned true, cf_ltd_rows over disjoint ranges of PCs covering [0, n_pc) (the
-  // LTD of the listed PCs inside the range).
+  // on_cf_spikes in parts: begin_cf_spikes once (the rates), then, when it returned true,
+  // cf_ltd_columns over disjoint ranges of PFs covering [0, n_pf): the traces of those PFs at
+  // the CF spikes' time, then their weights in the row of every listed PC. Split by PFs, the
+  // traces (16,000 PFs x 6 modes at x8) are computed in parts too, and no part waits for another.
   bool begin_cf_spikes(double t_ms, const std::vector<int>& pcs, bool learn);
-  void cf_ltd_rows(const std::vector<int>& pcs, int pc_begin, int pc_end);
+  void cf_ltd_columns(const std::vector<int>& pcs, int pf_begin, int pf_end);
 
   // PC i's running CF rate (Hz) at the last update, and the LTP per PF spike it gives (nS).
   double cf_rate_hz(int pc) const { return 1e3 * cf_rate_per_ms_[pc]; }
@@ -119,7 +120,8 @@ class PfPcPlasticity {
   // exp(kFrameMs / tau) (~360 at the calibrated tau of 85 ms), far from the range of a double.
   static constexpr double kFrameMs = 500.0;
   void move_frame(double t_ms);
-  void trace_vector(double t_ms, std::vector<double>* out) const;
+  // The traces of PFs [pf_begin, pf_end) at t_ms into out[pf_begin, pf_end).
+  void trace_vector(double t_ms, int pf_begin, int pf_end, double* out) const;
   void decay_cf_rates(double t_ms);
   // The LTP per PF spike of each PC at t_ms into ltp_scratch_ (beta for all under eq. 20).
   void prepare_ltp(double t_ms);
@@ -135,8 +137,9 @@ class PfPcPlasticity {
   // Trace state u per mode in the frame at frame_t_ms_: real and imaginary parts, [mode][pf].
   std::vector<double> trace_re_, trace_im_;
   double frame_t_ms_ = 0.0;
-  double trace_t_ms_ = 0.0;  // time of the last PF update (calls must not go back)
-  std::vector<double> scratch_;
+  double trace_t_ms_ = 0.0;      // time of the last PF update (calls must not go back)
+  std::vector<double> scratch_;  // the PF traces at the CF spikes of a step (cf_ltd_columns)
+  double ltd_t_ms_ = 0.0;        // the time of those CF spikes
   // Balanced LTP: each PC's running CF rate (1/ms) at cf_rate_t_ms_, and |alpha| K (nS ms).
   std::vector<double> cf_rate_per_ms_;
   double cf_rate_t_ms_ = 0.0;
