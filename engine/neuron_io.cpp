@@ -1,6 +1,7 @@
 #include "engine/neuron_io.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <span>
 #include <stdexcept>
@@ -116,6 +117,7 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
   for (const auto& j : junctions) distances.push_back(std::abs(j.b - j.a));
   std::sort(distances.begin(), distances.end());
   distances.erase(std::unique(distances.begin(), distances.end()), distances.end());
+  static_assert(kMaxStencilDistances == 4, "stencil_coupling handles 1 to 4 distances");
   if (!junctions.empty() && static_cast<int>(distances.size()) <= kMaxStencilDistances) {
     stencil_distance_ = distances;
     stencil_w_nS_.assign(distances.size() * n, 0.0);
@@ -124,7 +126,7 @@ IoLayer::IoLayer(const IoParams& p, int n, double dt, std::vector<GapJunction> g
       const auto d = std::lower_bound(distances.begin(), distances.end(), o) - distances.begin();
       stencil_w_nS_[d * n + low] += j.w_nS;  // eq. (11) is linear in w: repeats add up
     }
-    stencil_g_nS_.resize(n);
+    stencil_g_nS_.resize(distances.size() * n);
   }
   in_spike_.resize(n + kCompactSlack);
   slow_.resize(n + kCompactSlack);
@@ -146,19 +148,45 @@ inline IoUpdate io_update(const IoParams& p, double v, double ga, double gg, dou
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
+// Whether cell i takes the slow path in this step: inside or leaving a triangular spike (it
+// ends after t_ms), or its voltage may cross threshold in this step (it ends above threshold,
+// or ends within the margin of it on the way down).
+[[gnu::always_inline]] inline int io_slow_flag(double spike_start, double t_ms,
+                                               double spike_duration_ms, double v_th, double margin,
+                                               double v_start, double v_last, double v_end) {
+  const bool in_spike = spike_start + spike_duration_ms > t_ms;
+  const double v_hi = v_start > v_end ? v_start : v_end;
+  const bool may_cross = v_end >= v_th || (v_hi >= v_th - margin && v_end < v_last);
+  return in_spike | may_cross;
+}
+
+// What the single sub-step of a step (the default) does besides the sub-step: the result into
+// the layer's voltage too, and each cell's slow-path flag (io_slow_flag), in the same pass.
+struct IoSingleSubstep {
+  double* v_mV;
+  int* slow_flag;
+  const double* spike_start_ms;
+  double t_ms, spike_duration_ms, v_th, margin;
+};
+
 // One fast-path sub-step of every cell (vectorised: raw restrict pointers, parameters by
 // value). The change is computed in single precision (16 cells per AVX-512 vector) and added to
 // the double voltage, so that rounding stays relative to the change (~1e-7 of it); cells near
 // threshold are integrated again in double (IoLayer::fine_step).
+template <bool kSingle>
 void io_free_substep(const IoParams p, int n, double hs, double fa, double fg,
                      const double* __restrict v_from, double* __restrict v_to,
                      const double* __restrict ga, const double* __restrict gg,
-                     const double* __restrict g_gap, const double* __restrict gap_drive) {
+                     const double* __restrict g_gap, const double* __restrict gap_drive,
+                     IoSingleSubstep single = {}) {
   const float g_leak = static_cast<float>(p.g_leak_nS),
               leak_drive = static_cast<float>(p.g_leak_nS * p.e_leak_mV),
               e_ampa = static_cast<float>(p.e_ampa_mV), e_gaba = static_cast<float>(p.e_gaba_mV),
               h_per_c = static_cast<float>(hs / p.c_pF), fa_f = static_cast<float>(fa),
               fg_f = static_cast<float>(fg);
+  double* __restrict v_copy = single.v_mV;
+  int* __restrict flag = single.slow_flag;
+  const double* __restrict spike_start = single.spike_start_ms;
   for (int i = 0; i < n; ++i) {
     const double v = v_from[i];
     const float a = static_cast<float>(ga[i]) * fa_f, g = static_cast<float>(gg[i]) * fg_f;
@@ -166,7 +194,14 @@ void io_free_substep(const IoParams p, int n, double hs, double fa, double fg,
     const float g_total = g_leak + a + g + gj;
     const float v_inf =
         (leak_drive + a * e_ampa + g * e_gaba + static_cast<float>(gap_drive[i])) / g_total;
-    v_to[i] = v + (v_inf - static_cast<float>(v)) * one_minus_exp_neg_f(h_per_c * g_total);
+    const double v_end =
+        v + (v_inf - static_cast<float>(v)) * one_minus_exp_neg_f(h_per_c * g_total);
+    v_to[i] = v_end;
+    if constexpr (kSingle) {
+      v_copy[i] = v_end;
+      flag[i] = io_slow_flag(spike_start[i], single.t_ms, single.spike_duration_ms, single.v_th,
+                             single.margin, v, v, v_end);
+    }
   }
 }
 
@@ -205,53 +240,121 @@ void parabola_averages(int n, int k, int s, const double* __restrict pts, double
     for (int i = 0; i < n; ++i) avg[i] = (-a[i] + 8 * b[i] + 5 * c[i]) / 12.0;
   }
 }
-// All junctions (i, i + o) of one index distance o, with weight w_nS[i] (0 where there is none):
-// g_gap and gap_drive of both cells.
-void add_junction_distance(int n, int o, const double* __restrict w_nS, const double* __restrict v,
-                           double* __restrict g_nS, double* __restrict g_gap,
-                           double* __restrict gap_drive) {
-  const int pairs = n - o;
-  for (int i = 0; i < pairs; ++i) g_nS[i] = junction_conductance_nS(w_nS[i], v[i], v[i + o]);
-  // Cell i gets junction (i, i + o) for i < pairs and junction (i - o, i) for i >= o; each cell
-  // is written once (two passes over overlapping, shifted ranges would stall on store
-  // forwarding).
-  const int both_from = std::min(o, pairs);
-  for (int i = 0; i < both_from; ++i) {
-    g_gap[i] += g_nS[i];
-    gap_drive[i] += g_nS[i] * v[i + o];
+// The conductances of all junctions (i, i + o) of one index distance o, with weight w_nS[i] (0
+// where there is none).
+void junction_distance_conductances(int n, int o, const double* __restrict w_nS,
+                                    const double* __restrict v, double* __restrict g_nS) {
+  for (int i = 0; i < n - o; ++i) g_nS[i] = junction_conductance_nS(w_nS[i], v[i], v[i + o]);
+}
+// The stencil's distances and their junction conductances: those of junction (i, i + o[d]) at
+// g_nS[d * n + i].
+struct Stencil {
+  int n, count;
+  const int* o;
+  const double* g_nS;
+};
+// g_gap and gap_drive of cell i from every distance's junctions (i, i + o) and (i - o, i), the
+// distances in order: each term in the order of the pass per distance that this one replaces
+// (bitwise the same sums). The vectorised interior (every distance with both junctions) is
+// stencil_interior.
+[[gnu::always_inline]] inline void stencil_cell(const Stencil& st, int i, const double* v,
+                                                double* g_gap, double* gap_drive) {
+  double sg = 0.0, sd = 0.0;
+  for (int d = 0; d < st.count; ++d) {
+    const int o = st.o[d];
+    const double* g = st.g_nS + static_cast<std::size_t>(d) * st.n;
+    const bool up = i < st.n - o, down = i >= o;
+    if (up && down) {
+      sg += g[i] + g[i - o];
+      sd += g[i] * v[i + o] + g[i - o] * v[i - o];
+    } else if (up) {
+      sg += g[i];
+      sd += g[i] * v[i + o];
+    } else if (down) {
+      sg += g[i - o];
+      sd += g[i - o] * v[i - o];
+    }
   }
-  for (int i = both_from; i < pairs; ++i) {
-    g_gap[i] += g_nS[i] + g_nS[i - o];
-    gap_drive[i] += g_nS[i] * v[i + o] + g_nS[i - o] * v[i - o];
+  g_gap[i] = sg;
+  gap_drive[i] = sd;
+}
+template <int D>
+void stencil_interior(int from, int to, int n, std::array<int, D> o, const double* __restrict g,
+                      const double* __restrict v, double* __restrict g_gap,
+                      double* __restrict gap_drive) {
+  for (int i = from; i < to; ++i) {
+    double sg = 0.0, sd = 0.0;
+    for (int d = 0; d < D; ++d) {
+      const double* gd = g + static_cast<std::size_t>(d) * n;
+      sg += gd[i] + gd[i - o[d]];
+      sd += gd[i] * v[i + o[d]] + gd[i - o[d]] * v[i - o[d]];
+    }
+    g_gap[i] = sg;
+    gap_drive[i] = sd;
   }
-  for (int i = std::max(pairs, o); i < n; ++i) {
-    g_gap[i] += g_nS[i - o];
-    gap_drive[i] += g_nS[i - o] * v[i - o];
+}
+template <int D>
+void stencil_interior(const Stencil& st, int from, int to, const double* v, double* g_gap,
+                      double* gap_drive) {
+  std::array<int, D> o;
+  std::copy(st.o, st.o + D, o.begin());
+  stencil_interior<D>(from, to, st.n, o, st.g_nS, v, g_gap, gap_drive);
+}
+// Every cell's g_gap and gap_drive (written, not added to) in one pass: the cells within the
+// largest distance of either end one by one, the rest vectorised.
+void stencil_coupling(const Stencil& st, const double* v, double* g_gap, double* gap_drive) {
+  const int reach = st.o[st.count - 1];  // distances ascending
+  const int from = std::min(reach, st.n), to = std::max(from, st.n - reach);
+  for (int i = 0; i < from; ++i) stencil_cell(st, i, v, g_gap, gap_drive);
+  switch (st.count) {
+    case 1:
+      stencil_interior<1>(st, from, to, v, g_gap, gap_drive);
+      break;
+    case 2:
+      stencil_interior<2>(st, from, to, v, g_gap, gap_drive);
+      break;
+    case 3:
+      stencil_interior<3>(st, from, to, v, g_gap, gap_drive);
+      break;
+    default:
+      stencil_interior<4>(st, from, to, v, g_gap, gap_drive);
+      break;
+  }
+  for (int i = to; i < st.n; ++i) stencil_cell(st, i, v, g_gap, gap_drive);
+}
+
+// The step's first pass: each cell's start voltage, its predicted mean voltage over the step
+// (V + dV_last / 2, the junctions' voltage with one sub-step) and whether it is inside or
+// leaving a triangular spike in this step.
+void io_step_start(int n, double t_ms, double spike_duration_ms, const double* __restrict v,
+                   const double* __restrict dv_last, const double* __restrict spike_start,
+                   double* __restrict v_start, double* __restrict v_avg, int* __restrict flag) {
+  for (int i = 0; i < n; ++i) {
+    v_start[i] = v[i];
+    v_avg[i] = v[i] + 0.5 * dv_last[i];
+    flag[i] = spike_start[i] + spike_duration_ms > t_ms;
+  }
+}
+// The step's last pass: the next step's predictor dV_last and the chemical conductances' decay.
+void io_step_end(int n, const double* __restrict v, const double* __restrict v_start,
+                 double* __restrict dv_last, double* __restrict ga, double* __restrict gg,
+                 double decay_ampa, double decay_gaba) {
+  for (int i = 0; i < n; ++i) {
+    dv_last[i] = v[i] - v_start[i];
+    ga[i] *= decay_ampa;
+    gg[i] *= decay_gaba;
   }
 }
 
-// Cells inside or leaving a triangular spike in this step (flag as scratch): vectorised flags,
-// then the compaction (no branch per cell).
-int spiking_cells(int n, double t_ms, double spike_duration_ms,
-                  const double* __restrict spike_start, int* __restrict flag,
-                  int* __restrict cells) {
-  for (int i = 0; i < n; ++i) flag[i] = spike_start[i] + spike_duration_ms > t_ms;
-  return compact_flagged(n, flag, 1, cells);
-}
-
-// Cells for the slow path: inside or leaving a triangular spike (it ends after t_ms), or whose
-// voltage may cross threshold in this step (it ends above threshold, or ends within the margin
-// of it on the way down). Branch-free compaction.
+// Cells for the slow path (io_slow_flag) when there are several sub-steps: branch-free
+// compaction.
 int io_slow_cells(int n, double t_ms, double spike_duration_ms, double v_th, double margin,
                   const double* __restrict spike_start, const double* __restrict v_start,
                   const double* __restrict v_last, const double* __restrict v_end,
                   int* __restrict flag, int* __restrict slow) {
-  for (int i = 0; i < n; ++i) {  // vectorised
-    const bool in_spike = spike_start[i] + spike_duration_ms > t_ms;
-    const double v_hi = v_start[i] > v_end[i] ? v_start[i] : v_end[i];
-    const bool may_cross = v_end[i] >= v_th || (v_hi >= v_th - margin && v_end[i] < v_last[i]);
-    flag[i] = in_spike | may_cross;
-  }
+  for (int i = 0; i < n; ++i)  // vectorised
+    flag[i] = io_slow_flag(spike_start[i], t_ms, spike_duration_ms, v_th, margin, v_start[i],
+                           v_last[i], v_end[i]);
   return compact_flagged(n, flag, 1, slow);
 }
 }  // namespace
@@ -265,18 +368,21 @@ void IoLayer::set_substeps(int count) {
 }
 
 void IoLayer::accumulate_coupling(const double* v) {
+  const int n = size(), count = static_cast<int>(junctions.size());
+  if (gap_junctions_enabled && !stencil_distance_.empty()) {
+    // Per distance o: the conductance of junction (i, i + o) once; then one pass in which every
+    // cell takes its junctions of all distances, all with contiguous loads (no gather).
+    const int distances = static_cast<int>(stencil_distance_.size());
+    for (int d = 0; d < distances; ++d)
+      junction_distance_conductances(n, stencil_distance_[d], stencil_w_nS_.data() + d * n, v,
+                                     stencil_g_nS_.data() + d * n);
+    stencil_coupling({n, distances, stencil_distance_.data(), stencil_g_nS_.data()}, v,
+                     g_gap_nS_.data(), gap_drive_.data());
+    return;
+  }
   std::fill(g_gap_nS_.begin(), g_gap_nS_.end(), 0.0);
   std::fill(gap_drive_.begin(), gap_drive_.end(), 0.0);
   if (!gap_junctions_enabled) return;
-  const int n = size(), count = static_cast<int>(junctions.size());
-  if (!stencil_distance_.empty()) {
-    // Per distance o: the conductance of junction (i, i + o) once, then into both cells, all
-    // with contiguous loads (no gather).
-    for (std::size_t d = 0; d < stencil_distance_.size(); ++d)
-      add_junction_distance(n, stencil_distance_[d], stencil_w_nS_.data() + d * n, v,
-                            stencil_g_nS_.data(), g_gap_nS_.data(), gap_drive_.data());
-    return;
-  }
   // Conductances once per junction (eq. 11 is symmetric in the two cells), then each cell
   // gathers from its junctions: no scatter.
   junction_conductances(count, junction_a_.data(), junction_b_.data(), junction_w_nS_.data(), v,
@@ -286,14 +392,21 @@ void IoLayer::accumulate_coupling(const double* v) {
                       junction_g_nS_.data(), v, g_gap_nS_.data(), gap_drive_.data());
 }
 
-void IoLayer::free_substep_all(int s, const double* v_from, double* v_to) {
+void IoLayer::free_substep_all(int s, double t_ms, const double* v_from, double* v_to) {
   const int n = size();
   const IoParams& p = params;
   const double hs = dt_ms / substeps_;
   const double fa = ampa_sub_.average * sub_decay_ampa_[s],
                fg = gaba_sub_.average * sub_decay_gaba_[s];
-  io_free_substep(p, n, hs, fa, fg, v_from, v_to, g_ampa_nS.data(), g_gaba_nS.data(),
-                  g_gap_nS_.data(), gap_drive_.data());
+  if (substeps_ == 1) {
+    io_free_substep<true>(p, n, hs, fa, fg, v_from, v_to, g_ampa_nS.data(), g_gaba_nS.data(),
+                          g_gap_nS_.data(), gap_drive_.data(),
+                          {v_mV.data(), slow_flag_.data(), spike_start_ms.data(), t_ms,
+                           p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv});
+    return;
+  }
+  io_free_substep<false>(p, n, hs, fa, fg, v_from, v_to, g_ampa_nS.data(), g_gaba_nS.data(),
+                         g_gap_nS_.data(), gap_drive_.data());
 }
 
 void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* spike_times_ms) {
@@ -302,7 +415,6 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   const double h = dt_ms, hs = h / k;
   const double t_end = t_ms + h;
   double* pts = v_points_.data();  // V of every cell at the k + 1 sub-step boundaries
-  std::copy(v_mV.begin(), v_mV.end(), pts);
   // Eq. (11) couples the cells both ways, so each cell needs its neighbours' voltages during the
   // step. With one sub-step (the default at dt 0.25 ms) the junctions take each cell's mean
   // voltage over the step predicted from the last step's change, V + dV_last / 2 (exact inside a
@@ -313,18 +425,26 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // With several sub-steps: a predictor with the junctions at the start-of-step voltages, then
   // a corrector sub-step by sub-step at the mean voltages of the parabola through the
   // predicted points.
-  const std::span<const int> in_spike(
-      in_spike_.data(), spiking_cells(n, t_ms, p.spike_duration_ms, spike_start_ms.data(),
-                                      slow_flag_.data(), in_spike_.data()));
-  std::copy(v_mV.begin(), v_mV.end(), v_corr_.begin());
+  io_step_start(n, t_ms, p.spike_duration_ms, v_mV.data(), dv_last_.data(), spike_start_ms.data(),
+                v_corr_.data(), v_avg_.data(), slow_flag_.data());
+  const std::span<const int> in_spike(in_spike_.data(),
+                                      compact_flagged(n, slow_flag_.data(), 1, in_spike_.data()));
+  step_spikes_.clear();
+  prev_spike_start_saved_ = false;
+  // Slow path: cells inside or leaving a triangular spike, and cells that come near threshold
+  // (re-integrated with kFineSubsteps sub-steps, neighbours' voltages followed through the
+  // step, a crossing solved for exactly inside its sub-step). With one sub-step the fast path
+  // flags them and leaves its result in v_mV as it goes (slow cells overwrite it).
+  int slow_count = 0;
   if (k == 1) {
-    for (int i = 0; i < n; ++i) v_avg_[i] = pts[i] + 0.5 * dv_last_[i];
     for (int i : in_spike) v_avg_[i] = substep_average_mV(i, 0, t_ms);
     accumulate_coupling(v_avg_.data());
-    free_substep_all(0, v_corr_.data(), v_corr_.data() + n);
+    free_substep_all(0, t_ms, v_corr_.data(), v_corr_.data() + n);
+    slow_count = compact_flagged(n, slow_flag_.data(), 1, slow_.data());
   } else {
+    std::copy(v_mV.begin(), v_mV.end(), pts);
     accumulate_coupling(pts);
-    for (int s = 0; s < k; ++s) free_substep_all(s, pts + s * n, pts + (s + 1) * n);
+    for (int s = 0; s < k; ++s) free_substep_all(s, t_ms, pts + s * n, pts + (s + 1) * n);
     for (int i : in_spike) {
       for (int s = 1; s <= k; ++s) {
         const double since = t_ms + s * hs - spike_start_ms[i];
@@ -335,19 +455,14 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
       parabola_averages(n, k, s, pts, v_avg_.data());
       for (int i : in_spike) v_avg_[i] = substep_average_mV(i, s, t_ms);
       accumulate_coupling(v_avg_.data());
-      free_substep_all(s, v_corr_.data() + s * n, v_corr_.data() + (s + 1) * n);
+      free_substep_all(s, t_ms, v_corr_.data() + s * n, v_corr_.data() + (s + 1) * n);
     }
+    const double* v_end = v_corr_.data() + k * n;
+    std::copy(v_end, v_end + n, v_mV.begin());
+    slow_count = io_slow_cells(n, t_ms, p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv,
+                               spike_start_ms.data(), v_corr_.data(), v_corr_.data() + (k - 1) * n,
+                               v_end, slow_flag_.data(), slow_.data());
   }
-  // Slow path: cells inside or leaving a triangular spike, and cells that come near threshold
-  // (re-integrated with kFineSubsteps sub-steps, neighbours' voltages followed through the
-  // step, a crossing solved for exactly inside its sub-step).
-  const double* v_end = v_corr_.data() + k * n;
-  step_spikes_.clear();
-  std::copy(spike_start_ms.begin(), spike_start_ms.end(), prev_spike_start_ms_.begin());
-  std::copy(v_end, v_end + n, v_mV.begin());  // the fast path's result; slow cells overwrite it
-  const int slow_count = io_slow_cells(
-      n, t_ms, p.spike_duration_ms, p.v_threshold_mV, kCrossingMarginMv, spike_start_ms.data(),
-      v_corr_.data(), v_corr_.data() + (k - 1) * n, v_end, slow_flag_.data(), slow_.data());
   for (int q = 0; q < slow_count; ++q) {
     const int i = slow_[q];
     if (spike_start_ms[i] + p.spike_duration_ms >= t_end) {  // inside the triangle all step
@@ -387,13 +502,10 @@ void IoLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   }
   // The next step's predictor: this step's change, none across a spike (the triangle's
   // voltage is known exactly there).
-  for (int i = 0; i < n; ++i) dv_last_[i] = v_mV[i] - pts[i];
+  io_step_end(n, v_mV.data(), v_corr_.data(), dv_last_.data(), g_ampa_nS.data(), g_gaba_nS.data(),
+              ampa_.decay, gaba_.decay);
   for (int i : in_spike) dv_last_[i] = 0.0;
   for (const auto& sp : step_spikes_) dv_last_[sp.first] = 0.0;
-  for (int i = 0; i < n; ++i) {
-    g_ampa_nS[i] *= ampa_.decay;
-    g_gaba_nS[i] *= gaba_.decay;
-  }
 }
 
 double IoLayer::substep_average_mV(int i, int s, double t_ms) const {
@@ -461,6 +573,10 @@ void IoLayer::fine_step(int i, double t_ms) {
     if (u.v >= p.v_threshold_mV) {
       const double t_spike =
           t0 + threshold_crossing_time_ms(v, u.v, u.v_inf, u.rate_per_ms, hf, p.v_threshold_mV);
+      if (!prev_spike_start_saved_) {  // the spike starts before this step's first spike
+        std::copy(spike_start_ms.begin(), spike_start_ms.end(), prev_spike_start_ms_.begin());
+        prev_spike_start_saved_ = true;
+      }
       step_spikes_.emplace_back(i, t_spike);
       spike_start_ms[i] = t_spike;
       v_mV[i] = triangle_.voltage_mV(t_end - t_spike);

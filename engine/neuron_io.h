@@ -81,7 +81,8 @@ struct IoLayer final : NeuronLayer {
 
  private:
   void accumulate_coupling(const double* v);
-  void free_substep_all(int s, const double* v_from, double* v_to);
+  // Sub-step s of every cell (with one sub-step, also into v_mV and the slow-path flags).
+  void free_substep_all(int s, double t_ms, const double* v_from, double* v_to);
   double substep_average_mV(int i, int s, double t_ms) const;
   double neighbour_voltage_mV(int j, double t_ms, double tau_ms) const;
   void fine_step(int i, double t_ms);
@@ -94,7 +95,8 @@ struct IoLayer final : NeuronLayer {
   std::vector<double> v_points_, v_corr_;  // predicted / corrected V at sub-step boundaries
   std::vector<double> v_avg_;
   std::vector<double> dv_last_;  // last step's fast-path voltage change (coupling predictor)
-  std::vector<double> prev_spike_start_ms_;          // before this step's fine path
+  std::vector<double> prev_spike_start_ms_;  // before this step's first spike (saved then)
+  bool prev_spike_start_saved_ = false;
   std::vector<std::pair<int, double>> step_spikes_;  // spikes of the current step
   std::vector<int> redo_;
   std::vector<int> slow_;       // this step's cells on the slow path
@@ -113,7 +115,8 @@ struct IoLayer final : NeuronLayer {
   // The same junctions by index distance, when there are few distances (no gathers at all).
   static constexpr int kMaxStencilDistances = 4;
   std::vector<int> stencil_distance_;
-  std::vector<double> stencil_w_nS_, stencil_g_nS_;  // weight of (i, i + o) at d * n + i
+  std::vector<double> stencil_w_nS_,
+      stencil_g_nS_;  // weight, conductance of (i, i + o) at d * n + i
   std::vector<int> neighbour_begin_, neighbours_;
   std::vector<double> neighbour_w_nS_;
 };
