@@ -64,11 +64,11 @@ VnLayer::VnLayer(const VnParams& p, int n, double dt)
 }
 
 void VnLayer::FineBatch::resize(int n) {
-  cell.resize(n);
-  for (auto* x :
-       {&segment_start, &v,   &slope, &ga, &gn,    &gg,   &fa,   &fn, &fg, &da, &dn, &dg, &hf,
-        &crossed,       &sub, &v0,    &v1, &v_inf, &rate, &block})
+  for (auto* x : {&segment_start, &v,   &slope, &ga, &gn, &gg,    &fa,   &fn,    &fg,  &da, &dn,
+                  &dg,            &hf,  &back,  &crossed, &sub, &v0,  &v1,   &v_inf, &rate, &block})
     x->resize(padded_batch_size(n));
+  partial.resize(padded_batch_size(n));
+  partial_at.resize(n + kCompactSlack);
 }
 
 void VnLayer::set_substeps(int count) {
@@ -96,56 +96,133 @@ inline VnUpdate vn_update(const VnParams& p, double v, double ga, double gn, dou
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
-// Cells for the slow path: refractory, or whose voltage may cross threshold in this step (it ends
-// above threshold, or ends within the margin of it on the way down: a maximum inside the step;
-// rising cells below threshold are done). Branch-free compaction.
-int vn_slow_cells(int n, double t_ms, double v_th, double margin,
-                  const double* __restrict refractory_until, const double* __restrict v0,
-                  const double* __restrict v1, const double* __restrict dv_last,
-                  int* __restrict flag, int* __restrict slow) {
-  for (int i = 0; i < n; ++i) {  // vectorised
-    const bool refractory = refractory_until[i] > t_ms;
-    const double v_hi = v0[i] > v1[i] ? v0[i] : v1[i];
-    const bool may_cross = v1[i] >= v_th || (v_hi >= v_th - margin && dv_last[i] < 0.0);
-    flag[i] = refractory | may_cross;
-  }
-  return compact_flagged(n, flag, 1, slow);
-}
+// The fast path's per-sub-step synapse factors (single precision) for up to kFastChunk sub-steps.
+constexpr int kFastChunk = 1;
+struct FastFactors {
+  float a[kFastChunk], n[kFastChunk], g[kFastChunk];
+};
 
-// One fast-path sub-step of every cell (the loop that must vectorise: raw restrict pointers and
-// the parameters by value): the NMDA block at the voltage extrapolated to the middle of the
-// sub-step from the previous sub-step's change dv. The step's change is computed in single
-// precision (16 cells per AVX-512 vector instead of 8, and the NMDA block computed rather than
-// looked up: no per-cell gather) and added to the double voltage, so that rounding stays
-// relative to the change (~1e-7 of it), far below the scheme's error; the cells near threshold
-// are integrated again in double (vn_fine_substeps).
-// kFirst: the step's first sub-step, from v_start, dv_start into v_sub, dv_sub (no copies
+// What the pass over the step's last sub-steps decides per cell, besides its voltage.
+struct VnClassify {
+  double t_ms, t_end, v_th, v_near;  // v_near: the threshold less the crossing margin
+  double e_leak, decay_a, decay_n, decay_g;
+};
+
+// Flag bits of a cell in a step.
+constexpr int kSlowBit = 1;  // on the slow path (integrates part or all of the step finely)
+
+// kSub fast-path sub-steps of every cell in one pass (the loop that must vectorise: raw restrict
+// pointers and the parameters by value), the voltage and its change kept in registers between
+// them: each sub-step takes the NMDA block at the voltage extrapolated to its middle from the
+// previous sub-step's change dv. The change is computed in single precision (16 cells per
+// AVX-512 vector instead of 8, and the NMDA block computed rather than looked up: no per-cell
+// gather) and added to the double voltage, so that rounding stays relative to the change (~1e-7
+// of it), far below the scheme's error; the cells near threshold are integrated again in double
+// (vn_fine_substeps).
+// kFirst: the step's first sub-steps, from v_start, dv_start into v_sub, dv_sub (no copies
 // before it); otherwise v_sub, dv_sub in place.
-template <bool kFirst>
-void vn_fast_substep(const VnParams p, int n, double hs, double fa, double fn, double fg,
-                     const double* __restrict v_start, const double* __restrict dv_start,
-                     double* __restrict v_sub, double* __restrict dv_sub,
-                     const double* __restrict ga, const double* __restrict gn,
-                     const double* __restrict gg) {
+// kLast: the step's last sub-steps, which also sort the cells (the classification needs the
+// step's end): a cell is on the slow path (flag kSlowBit) if it is refractory for part of the
+// step, or if its voltage may cross threshold in the step (it ends above threshold, or ends
+// within the margin of it on the way down: a maximum inside the step; rising cells below
+// threshold are done). A cell refractory for the whole step is held at E_L here. The
+// conductances of the cells off the slow path decay over the step here; the slow path decays
+// its own cells' after reading them.
+template <int kSub, bool kFirst, bool kLast>
+[[gnu::noinline]] void vn_fast_substeps(
+    const VnParams p, const VnClassify c, const FastFactors f, int n, double hs,
+    const double* __restrict v_start, const double* __restrict dv_start,
+    const double* __restrict v_step_start, const double* __restrict refractory_until,
+    double* __restrict v_sub, double* __restrict dv_sub, double* __restrict ga,
+    double* __restrict gn, double* __restrict gg, int* __restrict flag) {
   const float g_leak = static_cast<float>(p.g_leak_nS),
               leak_drive = static_cast<float>(p.g_leak_nS * p.e_leak_mV),
               e_ampa = static_cast<float>(p.e_ampa_mV), e_nmda = static_cast<float>(p.e_nmda_mV),
-              e_gaba = static_cast<float>(p.e_gaba_mV), h_per_c = static_cast<float>(hs / p.c_pF),
-              fa_f = static_cast<float>(fa), fn_f = static_cast<float>(fn),
-              fg_f = static_cast<float>(fg);
+              e_gaba = static_cast<float>(p.e_gaba_mV), h_per_c = static_cast<float>(hs / p.c_pF);
   for (int i = 0; i < n; ++i) {
-    const double v = kFirst ? v_start[i] : v_sub[i];
-    const float vf = static_cast<float>(v);
-    const float v_block = vf + 0.5f * static_cast<float>(kFirst ? dv_start[i] : dv_sub[i]);
-    // Eq. (9), as nmda_block() in single precision.
-    const float block = 1.0f / (1.0f + exp_fast_f(-0.062f * v_block) * (1.2f / 3.57f));
-    const float a = static_cast<float>(ga[i]) * fa_f, b = static_cast<float>(gn[i]) * fn_f * block,
-                g = static_cast<float>(gg[i]) * fg_f;
-    const float g_total = g_leak + a + b + g;
-    const float v_inf = (leak_drive + a * e_ampa + b * e_nmda + g * e_gaba) / g_total;
-    const float dv = (v_inf - vf) * one_minus_exp_neg_f(h_per_c * g_total);
-    dv_sub[i] = dv;
-    v_sub[i] = v + dv;
+    double v = kFirst ? v_start[i] : v_sub[i];
+    float dv = static_cast<float>(kFirst ? dv_start[i] : dv_sub[i]);
+    const double ga_d = ga[i], gn_d = gn[i], gg_d = gg[i];
+    const float ga_f = static_cast<float>(ga_d), gn_f = static_cast<float>(gn_d),
+                gg_f = static_cast<float>(gg_d);
+    for (int s = 0; s < kSub; ++s) {
+      const float vf = static_cast<float>(v);
+      const float v_block = vf + 0.5f * dv;
+      // Eq. (9), as nmda_block() in single precision.
+      const float block = 1.0f / (1.0f + exp_fast_f(-0.062f * v_block) * (1.2f / 3.57f));
+      const float a = ga_f * f.a[s], b = gn_f * f.n[s] * block, g = gg_f * f.g[s];
+      const float g_total = g_leak + a + b + g;
+      const float v_inf = (leak_drive + a * e_ampa + b * e_nmda + g * e_gaba) / g_total;
+      dv = (v_inf - vf) * one_minus_exp_neg_f(h_per_c * g_total);
+      v = v + dv;
+    }
+    if constexpr (kLast) {
+      const double r = refractory_until[i], v0 = v_step_start[i], dv_last = dv;
+      const bool held = r >= c.t_end;
+      const bool refractory = r > c.t_ms;
+      const double v_hi = v0 > v ? v0 : v;
+      // Bitwise operators on the conditions (no short-circuit): the loop vectorises.
+      const bool may_cross = (v >= c.v_th) | ((v_hi >= c.v_near) & (dv_last < 0.0));
+      const bool slow = (r < c.t_end) & (refractory | may_cross);  // not held
+      flag[i] = slow;  // kSlowBit
+      v_sub[i] = held ? c.e_leak : v;
+      dv_sub[i] = held ? 0.0 : dv_last;
+      ga[i] = slow ? ga_d : ga_d * c.decay_a;
+      gn[i] = slow ? gn_d : gn_d * c.decay_n;
+      gg[i] = slow ? gg_d : gg_d * c.decay_g;
+    } else {
+      v_sub[i] = v;
+      dv_sub[i] = dv;
+    }
+  }
+}
+
+using FastPass = void (*)(VnParams, VnClassify, FastFactors, int, double, const double*,
+                          const double*, const double*, const double*, double*, double*, double*,
+                          double*, double*, int*);
+template <int kSub>
+FastPass fast_pass(bool first, bool last) {
+  return first ? (last ? vn_fast_substeps<kSub, true, true> : vn_fast_substeps<kSub, true, false>)
+               : (last ? vn_fast_substeps<kSub, false, true> : vn_fast_substeps<kSub, false, false>);
+}
+
+// The whole-step constants of the slow path's gather.
+struct FineConstants {
+  double t_ms, e_leak, to_fine, from_fine, hf;  // to_fine = hf / hs, from_fine = hs / hf
+  SynapseStep a, n, g;                          // per fine sub-step of the whole step
+};
+
+// Gathers `count` slow cells (structure of arrays, vectorised) for their fine sub-steps over the
+// whole step from their start-of-step state (v_start, dv_start) or, refractory (partial = 1), at
+// E_L, with the whole step's factors; the refractory ones take their own afterwards.
+[[gnu::noinline]] void vn_gather(
+    const FineConstants c, int count, const int* __restrict cells,
+    const double* __restrict refractory_until, const double* __restrict v_start,
+    const double* __restrict dv_start, const double* __restrict g_a, const double* __restrict g_n,
+    const double* __restrict g_g, int* __restrict partial, double* __restrict segment_start,
+    double* __restrict v, double* __restrict slope, double* __restrict ga, double* __restrict gn,
+    double* __restrict gg, double* __restrict fa, double* __restrict fn, double* __restrict fg,
+    double* __restrict da, double* __restrict dn, double* __restrict dg, double* __restrict hf,
+    double* __restrict back) {
+  for (int q = 0; q < count; ++q) {
+    const int i = cells[q];
+    const double r = refractory_until[i], v_i = v_start[i], dv_i = dv_start[i];  // all loaded
+    const bool refractory = r > c.t_ms;
+    partial[q] = refractory;
+    segment_start[q] = refractory ? r : c.t_ms;
+    v[q] = refractory ? c.e_leak : v_i;
+    slope[q] = refractory ? 0.0 : dv_i * c.to_fine;  // the previous step's
+    ga[q] = g_a[i];
+    gn[q] = g_n[i];
+    gg[q] = g_g[i];
+    fa[q] = c.a.average;
+    fn[q] = c.n.average;
+    fg[q] = c.g.average;
+    da[q] = c.a.decay;
+    dn[q] = c.n.decay;
+    dg[q] = c.g.decay;
+    hf[q] = c.hf;
+    back[q] = c.from_fine;
   }
 }
 
@@ -190,92 +267,98 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   const int n = size();
   const VnParams& p = params;
   const double h = dt_ms, hs = dt_ms / substeps;
+  const double t_end = t_ms + h;
   // Fast path for every cell (vectorised): `substeps` exponential-Euler sub-steps, each with
   // the exact sub-step averages of the decaying conductances and the NMDA block at the voltage
   // extrapolated to the middle of the sub-step (predictor from the previous sub-step's slope).
-  // Sub-steps outside, cells inside, so that the cell loop vectorises.
+  // Up to kFastChunk sub-steps per pass over the cells; the last pass also sorts the cells for
+  // the slow path and decays the conductances of the others.
+  const VnClassify classify{t_ms,        t_end,         p.v_threshold_mV,
+                            p.v_threshold_mV - kCrossingMarginMv,
+                            p.e_leak_mV, ampa_.decay,   nmda_.decay,
+                            gaba_.decay};
   double fa = ampa_sub_.average, fn = nmda_sub_.average, fg = gaba_sub_.average;
-  for (int s = 0; s < substeps; ++s) {
-    (s == 0 ? vn_fast_substep<true> : vn_fast_substep<false>)(p, n, hs, fa, fn, fg, v_mV.data(),
-                                                              dv_prev_mV_.data(), v_next_mV_.data(),
-                                                              dv_next_mV_.data(), g_ampa_nS.data(),
-                                                              g_nmda_nS.data(), g_gaba_nS.data());
-    fa *= ampa_sub_.decay;
-    fn *= nmda_sub_.decay;
-    fg *= gaba_sub_.decay;
+  for (int s0 = 0; s0 < substeps; s0 += kFastChunk) {
+    const int chunk = std::min(kFastChunk, substeps - s0);
+    FastFactors factors{};
+    for (int s = 0; s < chunk; ++s) {
+      factors.a[s] = static_cast<float>(fa);
+      factors.n[s] = static_cast<float>(fn);
+      factors.g[s] = static_cast<float>(fg);
+      fa *= ampa_sub_.decay;
+      fn *= nmda_sub_.decay;
+      fg *= gaba_sub_.decay;
+    }
+    const bool first = s0 == 0, last = s0 + chunk == substeps;
+    const FastPass pass = chunk == kFastChunk ? fast_pass<kFastChunk>(first, last)
+                                              : fast_pass<1>(first, last);
+    pass(p, classify, factors, n, hs, v_mV.data(), dv_prev_mV_.data(), v_mV.data(),
+         refractory_until_ms.data(), v_next_mV_.data(), dv_next_mV_.data(), g_ampa_nS.data(),
+         g_nmda_nS.data(), g_gaba_nS.data(), slow_flag_.data());
   }
-  // Slow path for the few cells that are refractory, or whose voltage comes within
-  // kCrossingMarginMv of threshold in this step: the step is integrated again with
-  // kFineSubsteps sub-steps, and a crossing is solved for exactly inside its sub-step. This is
-  // the "bi-fixed" idea of the authors' simulator (fine steps only near threshold).
-  const double t_end = t_ms + h;
-  const VoltageTableView block = nmda_block_table_.view();
-  const int slow_count = vn_slow_cells(n, t_ms, p.v_threshold_mV, kCrossingMarginMv,
-                                       refractory_until_ms.data(), v_mV.data(), v_next_mV_.data(),
-                                       dv_next_mV_.data(), slow_flag_.data(), slow_.data());
+  // Slow path for the few cells that are refractory for part of the step, or whose voltage
+  // comes within kCrossingMarginMv of threshold in this step: the step is integrated again
+  // with kFineSubsteps sub-steps, and a crossing is solved for exactly inside its sub-step.
+  // This is the "bi-fixed" idea of the authors' simulator (fine steps only near threshold).
+  const int count = compact_flagged(n, slow_flag_.data(), kSlowBit, slow_.data());
   // Every cell takes the fast path's result; the slow cells overwrite it.
   v_mV.swap(v_next_mV_);
   dv_prev_mV_.swap(dv_next_mV_);
-  // Gather the cells that integrate part or all of the step.
+  if (count == 0) return;
+  const VoltageTableView block = nmda_block_table_.view();
+  // Gather the slow cells (structure of arrays) in whole vectors: the padding lanes repeat the
+  // first cell (results unread). A cell integrates [segment_start, t_end] finely from its state
+  // at segment_start: the whole step from its start-of-step state (swapped into v_next_mV_,
+  // dv_next_mV_ above), or, refractory, from the end of its refractory period at E_L; the
+  // latter are few and take their partial-step factors in a second, scalar loop.
   FineBatch& f = fine_;
-  int count = 0;
-  for (int q = 0; q < slow_count; ++q) {
-    const int i = slow_[q];
-    const bool refractory = refractory_until_ms[i] > t_ms;
-    if (refractory_until_ms[i] >= t_end) {
-      v_mV[i] = p.e_leak_mV;
-      dv_prev_mV_[i] = 0.0;
-      continue;
-    }
-    // Integrate [segment_start, t_end] finely from the state at segment_start.
-    const double segment_start = refractory ? refractory_until_ms[i] : t_ms;
-    const double skip = segment_start - t_ms;
-    const bool whole_step = skip <= 0.0;
-    double ga = g_ampa_nS[i], gn = g_nmda_nS[i], gg = g_gaba_nS[i];
-    if (!whole_step) {
-      ga *= exp_fast(-skip / p.tau_ampa_ms);
-      gn *= exp_fast(-skip / p.tau_nmda_ms);
-      gg *= exp_fast(-skip / p.tau_gaba_ms);
-    }
-    const double hf = (t_end - segment_start) / kFineSubsteps;
-    const SynapseStep sa = whole_step ? ampa_fine_ : synapse_step_fast(hf, p.tau_ampa_ms);
-    const SynapseStep sn = whole_step ? nmda_fine_ : synapse_step_fast(hf, p.tau_nmda_ms);
-    const SynapseStep sg = whole_step ? gaba_fine_ : synapse_step_fast(hf, p.tau_gaba_ms);
-    f.cell[count] = i;
-    f.segment_start[count] = segment_start;
-    f.v[count] = refractory ? p.e_leak_mV : v_next_mV_[i];  // start-of-step V (swapped above)
-    f.slope[count] = refractory ? 0.0 : dv_next_mV_[i] * (hf / hs);  // the previous step's
-    f.ga[count] = ga;
-    f.gn[count] = gn;
-    f.gg[count] = gg;
-    f.fa[count] = sa.average;
-    f.fn[count] = sn.average;
-    f.fg[count] = sg.average;
-    f.da[count] = sa.decay;
-    f.dn[count] = sn.decay;
-    f.dg[count] = sg.decay;
-    f.hf[count] = hf;
-    ++count;
-  }
-  // Padding lanes repeat the first cell (results unread): whole vectors, no scalar remainder.
   const int padded = padded_batch_size(count);
-  for (int q = count; q < padded; ++q) {
-    for (auto* x :
-         {&f.v, &f.slope, &f.ga, &f.gn, &f.gg, &f.fa, &f.fn, &f.fg, &f.da, &f.dn, &f.dg, &f.hf})
-      (*x)[q] = (*x)[0];
+  int* __restrict cells = slow_.data();
+  for (int q = count; q < padded; ++q) cells[q] = cells[0];
+  const double hf_step = (t_end - t_ms) / kFineSubsteps;  // as a partial segment's, from t_ms
+  const double to_fine = hf_step / hs, from_fine = hs / hf_step;
+  vn_gather(FineConstants{t_ms, p.e_leak_mV, to_fine, from_fine, hf_step, ampa_fine_, nmda_fine_,
+                          gaba_fine_},
+            padded, cells, refractory_until_ms.data(), v_next_mV_.data(), dv_next_mV_.data(),
+            g_ampa_nS.data(), g_nmda_nS.data(), g_gaba_nS.data(), f.partial.data(),
+            f.segment_start.data(), f.v.data(), f.slope.data(), f.ga.data(), f.gn.data(),
+            f.gg.data(), f.fa.data(), f.fn.data(), f.fg.data(), f.da.data(), f.dn.data(),
+            f.dg.data(), f.hf.data(), f.back.data());
+  const int partial_count = compact_flagged(count, f.partial.data(), 1, f.partial_at.data());
+  for (int k = 0; k < partial_count; ++k) {
+    const int q = f.partial_at[k];
+    const double skip = f.segment_start[q] - t_ms;
+    const double hf = (t_end - f.segment_start[q]) / kFineSubsteps;
+    f.ga[q] *= exp_fast(-skip / p.tau_ampa_ms);
+    f.gn[q] *= exp_fast(-skip / p.tau_nmda_ms);
+    f.gg[q] *= exp_fast(-skip / p.tau_gaba_ms);
+    const SynapseStep sa = synapse_step_fast(hf, p.tau_ampa_ms);
+    const SynapseStep sn = synapse_step_fast(hf, p.tau_nmda_ms);
+    const SynapseStep sg = synapse_step_fast(hf, p.tau_gaba_ms);
+    f.fa[q] = sa.average;
+    f.fn[q] = sn.average;
+    f.fg[q] = sg.average;
+    f.da[q] = sa.decay;
+    f.dn[q] = sn.decay;
+    f.dg[q] = sg.decay;
+    f.hf[q] = hf;
+    f.back[q] = hs / hf;
   }
   vn_fine_substeps(p, block, padded, kFineSubsteps, f.v.data(), f.slope.data(), f.ga.data(),
                    f.gn.data(), f.gg.data(), f.fa.data(), f.fn.data(), f.fg.data(), f.da.data(),
                    f.dn.data(), f.dg.data(), f.hf.data(), f.crossed.data(), f.sub.data(),
                    f.v0.data(), f.v1.data(), f.v_inf.data(), f.rate.data(), f.block.data());
+  // Every slow cell takes its fine result; the cells that crossed threshold overwrite it.
   for (int q = 0; q < count; ++q) {
-    const int i = f.cell[q];
+    const int i = cells[q];
+    v_mV[i] = f.v[q];
+    dv_prev_mV_[i] = f.slope[q] * f.back[q];
+    f.partial[q] = f.crossed[q] != 0.0;
+  }
+  const int crossed_count = compact_flagged(count, f.partial.data(), 1, f.partial_at.data());
+  for (int k = 0; k < crossed_count; ++k) {
+    const int q = f.partial_at[k], i = cells[q];
     const double hf = f.hf[q];
-    if (f.crossed[q] == 0.0) {
-      v_mV[i] = f.v[q];
-      dv_prev_mV_[i] = f.slope[q] * (hs / hf);
-      continue;
-    }
     const double t_spike =
         f.segment_start[q] + f.sub[q] * hf +
         threshold_crossing_time_ms(f.v0[q], f.v1[q], f.v_inf[q], f.rate[q], hf, p.v_threshold_mV);
@@ -300,7 +383,9 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
     v_mV[i] = v;
     dv_prev_mV_[i] = 0.0;
   }
-  for (int i = 0; i < n; ++i) {
+  // The slow cells' conductances decay over the step (the others' in the fast pass).
+  for (int q = 0; q < count; ++q) {
+    const int i = cells[q];
     g_ampa_nS[i] *= ampa_.decay;
     g_nmda_nS[i] *= nmda_.decay;
     g_gaba_nS[i] *= gaba_.decay;

@@ -86,8 +86,9 @@ struct VnLayer final : NeuronLayer {
   // of arrays) so that their fine sub-steps vectorise across cells; each has its own segment
   // (the whole step, or from the end of its refractory period).
   struct FineBatch {
-    std::vector<int> cell;
     std::vector<double> segment_start, v, slope, ga, gn, gg, fa, fn, fg, da, dn, dg, hf;
+    std::vector<double> back;  // hs / hf: the fine slope back to a fast sub-step's
+    std::vector<int> partial, partial_at;  // per entry flags, and the flagged entries
     std::vector<double> crossed, sub, v0, v1, v_inf, rate;  // the first crossing's sub-step
     std::vector<double> block;                              // NMDA block of the sub-step
     void resize(int n);
