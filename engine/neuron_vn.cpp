@@ -8,6 +8,10 @@
 #include "engine/fast_math.h"
 
 namespace vorbench {
+namespace {
+// Rows of FineBatch::staged: segment start, three conductances, six synapse factors, hf, back.
+constexpr int kPartialRows = 12;
+}  // namespace
 
 void VnParams::validate(const std::string& p) const {
   check_registered_ranges(*this, p);
@@ -69,6 +73,7 @@ void VnLayer::FineBatch::resize(int n) {
     x->resize(padded_batch_size(n));
   partial.resize(padded_batch_size(n));
   partial_at.resize(n + kCompactSlack);
+  staged.resize(static_cast<std::size_t>(kPartialRows) * padded_batch_size(n));
 }
 
 void VnLayer::set_substeps(int count) {
@@ -204,17 +209,21 @@ struct FineConstants {
     double* __restrict gg, double* __restrict fa, double* __restrict fn, double* __restrict fg,
     double* __restrict da, double* __restrict dn, double* __restrict dg, double* __restrict hf,
     double* __restrict back) {
-  for (int q = 0; q < count; ++q) {
+  for (int q = 0; q < count; ++q) {  // the loads first: conditional ones would not vectorise
     const int i = cells[q];
-    const double r = refractory_until[i], v_i = v_start[i], dv_i = dv_start[i];  // all loaded
-    const bool refractory = r > c.t_ms;
-    partial[q] = refractory;
-    segment_start[q] = refractory ? r : c.t_ms;
-    v[q] = refractory ? c.e_leak : v_i;
-    slope[q] = refractory ? 0.0 : dv_i * c.to_fine;  // the previous step's
+    segment_start[q] = refractory_until[i];
+    v[q] = v_start[i];
+    slope[q] = dv_start[i];
     ga[q] = g_a[i];
     gn[q] = g_n[i];
     gg[q] = g_g[i];
+  }
+  for (int q = 0; q < count; ++q) {
+    const bool refractory = segment_start[q] > c.t_ms;
+    partial[q] = refractory;
+    segment_start[q] = refractory ? segment_start[q] : c.t_ms;
+    v[q] = refractory ? c.e_leak : v[q];
+    slope[q] = refractory ? 0.0 : slope[q] * c.to_fine;  // the previous step's
     fa[q] = c.a.average;
     fn[q] = c.n.average;
     fg[q] = c.g.average;
@@ -223,6 +232,37 @@ struct FineConstants {
     dg[q] = c.g.decay;
     hf[q] = c.hf;
     back[q] = c.from_fine;
+  }
+}
+
+// The slow cells refractory for part of the step integrate [segment_start, t_end] from E_L:
+// their conductances decayed over the skipped time, and the factors of their fine sub-step
+// hf. Vectorised across the cells, each with the arithmetic of one cell alone.
+struct PartialConstants {
+  double t_ms, t_end, hs, tau_a, tau_n, tau_g;
+};
+[[gnu::noinline]] void vn_partial_factors(
+    const PartialConstants c, int count, const double* __restrict segment_start,
+    double* __restrict ga, double* __restrict gn, double* __restrict gg, double* __restrict fa,
+    double* __restrict fn, double* __restrict fg, double* __restrict da, double* __restrict dn,
+    double* __restrict dg, double* __restrict hf, double* __restrict back) {
+  for (int q = 0; q < count; ++q) {
+    const double skip = segment_start[q] - c.t_ms;
+    const double h = (c.t_end - segment_start[q]) / VnLayer::kFineSubsteps;
+    ga[q] *= exp_fast(-skip / c.tau_a);
+    gn[q] *= exp_fast(-skip / c.tau_n);
+    gg[q] *= exp_fast(-skip / c.tau_g);
+    const SynapseStep sa = synapse_step_fast(h, c.tau_a);
+    const SynapseStep sn = synapse_step_fast(h, c.tau_n);
+    const SynapseStep sg = synapse_step_fast(h, c.tau_g);
+    fa[q] = sa.average;
+    fn[q] = sn.average;
+    fg[q] = sg.average;
+    da[q] = sa.decay;
+    dn[q] = sn.decay;
+    dg[q] = sg.decay;
+    hf[q] = h;
+    back[q] = c.hs / h;
   }
 }
 
@@ -325,24 +365,36 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
             f.gg.data(), f.fa.data(), f.fn.data(), f.fg.data(), f.da.data(), f.dn.data(),
             f.dg.data(), f.hf.data(), f.back.data());
   const int partial_count = compact_flagged(count, f.partial.data(), 1, f.partial_at.data());
-  for (int k = 0; k < partial_count; ++k) {
-    const int q = f.partial_at[k];
-    const double skip = f.segment_start[q] - t_ms;
-    const double hf = (t_end - f.segment_start[q]) / kFineSubsteps;
-    f.ga[q] *= exp_fast(-skip / p.tau_ampa_ms);
-    f.gn[q] *= exp_fast(-skip / p.tau_nmda_ms);
-    f.gg[q] *= exp_fast(-skip / p.tau_gaba_ms);
-    const SynapseStep sa = synapse_step_fast(hf, p.tau_ampa_ms);
-    const SynapseStep sn = synapse_step_fast(hf, p.tau_nmda_ms);
-    const SynapseStep sg = synapse_step_fast(hf, p.tau_gaba_ms);
-    f.fa[q] = sa.average;
-    f.fn[q] = sn.average;
-    f.fg[q] = sg.average;
-    f.da[q] = sa.decay;
-    f.dn[q] = sn.decay;
-    f.dg[q] = sg.decay;
-    f.hf[q] = hf;
-    f.back[q] = hs / hf;
+  if (partial_count > 0) {
+    // Their segment's factors, vectorised across them: staged in rows of whole vectors
+    // (padding lanes repeat the first), computed, and put back in place.
+    const int stride = padded_batch_size(partial_count);
+    double* row[kPartialRows];
+    for (int k = 0; k < kPartialRows; ++k) row[k] = f.staged.data() + k * stride;
+    for (int k = 0; k < stride; ++k) {
+      const int q = f.partial_at[k < partial_count ? k : 0];
+      row[0][k] = f.segment_start[q];
+      row[1][k] = f.ga[q];
+      row[2][k] = f.gn[q];
+      row[3][k] = f.gg[q];
+    }
+    vn_partial_factors({t_ms, t_end, hs, p.tau_ampa_ms, p.tau_nmda_ms, p.tau_gaba_ms}, stride,
+                       row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8],
+                       row[9], row[10], row[11]);
+    for (int k = 0; k < partial_count; ++k) {
+      const int q = f.partial_at[k];
+      f.ga[q] = row[1][k];
+      f.gn[q] = row[2][k];
+      f.gg[q] = row[3][k];
+      f.fa[q] = row[4][k];
+      f.fn[q] = row[5][k];
+      f.fg[q] = row[6][k];
+      f.da[q] = row[7][k];
+      f.dn[q] = row[8][k];
+      f.dg[q] = row[9][k];
+      f.hf[q] = row[10][k];
+      f.back[q] = row[11][k];
+    }
   }
   vn_fine_substeps(p, block, padded, kFineSubsteps, f.v.data(), f.slope.data(), f.ga.data(),
                    f.gn.data(), f.gg.data(), f.fa.data(), f.fn.data(), f.fg.data(), f.da.data(),
