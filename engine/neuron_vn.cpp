@@ -101,12 +101,6 @@ inline VnUpdate vn_update(const VnParams& p, double v, double ga, double gn, dou
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
-// The fast path's per-sub-step synapse factors (single precision) for up to kFastChunk sub-steps.
-constexpr int kFastChunk = 1;
-struct FastFactors {
-  float a[kFastChunk], n[kFastChunk], g[kFastChunk];
-};
-
 // What the pass over the step's last sub-steps decides per cell, besides its voltage.
 struct VnClassify {
   double t_ms, t_end, v_th, v_near;  // v_near: the threshold less the crossing margin
@@ -116,26 +110,26 @@ struct VnClassify {
 // Flag bits of a cell in a step.
 constexpr int kSlowBit = 1;  // on the slow path (integrates part or all of the step finely)
 
-// kSub fast-path sub-steps of every cell in one pass (the loop that must vectorise: raw restrict
-// pointers and the parameters by value), the voltage and its change kept in registers between
-// them: each sub-step takes the NMDA block at the voltage extrapolated to its middle from the
-// previous sub-step's change dv. The change is computed in single precision (16 cells per
-// AVX-512 vector instead of 8, and the NMDA block computed rather than looked up: no per-cell
-// gather) and added to the double voltage, so that rounding stays relative to the change (~1e-7
-// of it), far below the scheme's error; the cells near threshold are integrated again in double
-// (vn_fine_substeps).
-// kFirst: the step's first sub-steps, from v_start, dv_start into v_sub, dv_sub (no copies
+// One fast-path sub-step of every cell (the loop that must vectorise: raw restrict pointers and
+// the parameters by value): the NMDA block at the voltage extrapolated to the middle of the
+// sub-step from the previous sub-step's change dv. The step's change is computed in single
+// precision (16 cells per AVX-512 vector instead of 8, and the NMDA block computed rather than
+// looked up: no per-cell gather) and added to the double voltage, so that rounding stays
+// relative to the change (~1e-7 of it), far below the scheme's error; the cells near threshold
+// are integrated again in double (vn_fine_substeps). One sub-step per pass: a pass of two
+// sub-steps per cell doubles the dependency chain of an iteration and ran 1.2x slower.
+// kFirst: the step's first sub-step, from v_start, dv_start into v_sub, dv_sub (no copies
 // before it); otherwise v_sub, dv_sub in place.
-// kLast: the step's last sub-steps, which also sort the cells (the classification needs the
+// kLast: the step's last sub-step, which also sorts the cells (the classification needs the
 // step's end): a cell is on the slow path (flag kSlowBit) if it is refractory for part of the
 // step, or if its voltage may cross threshold in the step (it ends above threshold, or ends
 // within the margin of it on the way down: a maximum inside the step; rising cells below
 // threshold are done). A cell refractory for the whole step is held at E_L here. The
 // conductances of the cells off the slow path decay over the step here; the slow path decays
 // its own cells' after reading them.
-template <int kSub, bool kFirst, bool kLast>
-[[gnu::noinline]] void vn_fast_substeps(
-    const VnParams p, const VnClassify c, const FastFactors f, int n, double hs,
+template <bool kFirst, bool kLast>
+[[gnu::noinline]] void vn_fast_substep(
+    const VnParams p, const VnClassify c, int n, double hs, double fa, double fn, double fg,
     const double* __restrict v_start, const double* __restrict dv_start,
     const double* __restrict v_step_start, const double* __restrict refractory_until,
     double* __restrict v_sub, double* __restrict dv_sub, double* __restrict ga,
@@ -143,53 +137,46 @@ template <int kSub, bool kFirst, bool kLast>
   const float g_leak = static_cast<float>(p.g_leak_nS),
               leak_drive = static_cast<float>(p.g_leak_nS * p.e_leak_mV),
               e_ampa = static_cast<float>(p.e_ampa_mV), e_nmda = static_cast<float>(p.e_nmda_mV),
-              e_gaba = static_cast<float>(p.e_gaba_mV), h_per_c = static_cast<float>(hs / p.c_pF);
+              e_gaba = static_cast<float>(p.e_gaba_mV), h_per_c = static_cast<float>(hs / p.c_pF),
+              fa_f = static_cast<float>(fa), fn_f = static_cast<float>(fn),
+              fg_f = static_cast<float>(fg);
   for (int i = 0; i < n; ++i) {
-    double v = kFirst ? v_start[i] : v_sub[i];
-    float dv = static_cast<float>(kFirst ? dv_start[i] : dv_sub[i]);
+    const double v = kFirst ? v_start[i] : v_sub[i];
+    const float vf = static_cast<float>(v);
+    const float v_block = vf + 0.5f * static_cast<float>(kFirst ? dv_start[i] : dv_sub[i]);
+    // Eq. (9), as nmda_block() in single precision.
+    const float block = 1.0f / (1.0f + exp_fast_f(-0.062f * v_block) * (1.2f / 3.57f));
     const double ga_d = ga[i], gn_d = gn[i], gg_d = gg[i];
-    const float ga_f = static_cast<float>(ga_d), gn_f = static_cast<float>(gn_d),
-                gg_f = static_cast<float>(gg_d);
-    for (int s = 0; s < kSub; ++s) {
-      const float vf = static_cast<float>(v);
-      const float v_block = vf + 0.5f * dv;
-      // Eq. (9), as nmda_block() in single precision.
-      const float block = 1.0f / (1.0f + exp_fast_f(-0.062f * v_block) * (1.2f / 3.57f));
-      const float a = ga_f * f.a[s], b = gn_f * f.n[s] * block, g = gg_f * f.g[s];
-      const float g_total = g_leak + a + b + g;
-      const float v_inf = (leak_drive + a * e_ampa + b * e_nmda + g * e_gaba) / g_total;
-      dv = (v_inf - vf) * one_minus_exp_neg_f(h_per_c * g_total);
-      v = v + dv;
-    }
+    const float a = static_cast<float>(ga_d) * fa_f, b = static_cast<float>(gn_d) * fn_f * block,
+                g = static_cast<float>(gg_d) * fg_f;
+    const float g_total = g_leak + a + b + g;
+    const float v_inf = (leak_drive + a * e_ampa + b * e_nmda + g * e_gaba) / g_total;
+    const float dv = (v_inf - vf) * one_minus_exp_neg_f(h_per_c * g_total);
+    const double v_end = v + dv, dv_end = dv;
     if constexpr (kLast) {
-      const double r = refractory_until[i], v0 = v_step_start[i], dv_last = dv;
+      const double r = refractory_until[i], v0 = v_step_start[i];
       const bool held = r >= c.t_end;
       const bool refractory = r > c.t_ms;
-      const double v_hi = v0 > v ? v0 : v;
+      const double v_hi = v0 > v_end ? v0 : v_end;
       // Bitwise operators on the conditions (no short-circuit): the loop vectorises.
-      const bool may_cross = (v >= c.v_th) | ((v_hi >= c.v_near) & (dv_last < 0.0));
+      const bool may_cross = (v_end >= c.v_th) | ((v_hi >= c.v_near) & (dv_end < 0.0));
       const bool slow = (r < c.t_end) & (refractory | may_cross);  // not held
-      flag[i] = slow;  // kSlowBit
-      v_sub[i] = held ? c.e_leak : v;
-      dv_sub[i] = held ? 0.0 : dv_last;
+      flag[i] = slow;                                               // kSlowBit
+      v_sub[i] = held ? c.e_leak : v_end;
+      dv_sub[i] = held ? 0.0 : dv_end;
       ga[i] = slow ? ga_d : ga_d * c.decay_a;
       gn[i] = slow ? gn_d : gn_d * c.decay_n;
       gg[i] = slow ? gg_d : gg_d * c.decay_g;
     } else {
-      v_sub[i] = v;
-      dv_sub[i] = dv;
+      v_sub[i] = v_end;
+      dv_sub[i] = dv_end;
     }
   }
 }
 
-using FastPass = void (*)(VnParams, VnClassify, FastFactors, int, double, const double*,
-                          const double*, const double*, const double*, double*, double*, double*,
-                          double*, double*, int*);
-template <int kSub>
-FastPass fast_pass(bool first, bool last) {
-  return first ? (last ? vn_fast_substeps<kSub, true, true> : vn_fast_substeps<kSub, true, false>)
-               : (last ? vn_fast_substeps<kSub, false, true> : vn_fast_substeps<kSub, false, false>);
-}
+using FastPass = void (*)(VnParams, VnClassify, int, double, double, double, double,
+                          const double*, const double*, const double*, const double*, double*,
+                          double*, double*, double*, double*, int*);
 
 // The whole-step constants of the slow path's gather.
 struct FineConstants {
@@ -311,30 +298,24 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // Fast path for every cell (vectorised): `substeps` exponential-Euler sub-steps, each with
   // the exact sub-step averages of the decaying conductances and the NMDA block at the voltage
   // extrapolated to the middle of the sub-step (predictor from the previous sub-step's slope).
-  // Up to kFastChunk sub-steps per pass over the cells; the last pass also sorts the cells for
-  // the slow path and decays the conductances of the others.
+  // The last sub-step also sorts the cells for the slow path and decays the conductances of
+  // the others. Sub-steps outside, cells inside, so that the cell loop vectorises.
   const VnClassify classify{t_ms,        t_end,         p.v_threshold_mV,
                             p.v_threshold_mV - kCrossingMarginMv,
                             p.e_leak_mV, ampa_.decay,   nmda_.decay,
                             gaba_.decay};
   double fa = ampa_sub_.average, fn = nmda_sub_.average, fg = gaba_sub_.average;
-  for (int s0 = 0; s0 < substeps; s0 += kFastChunk) {
-    const int chunk = std::min(kFastChunk, substeps - s0);
-    FastFactors factors{};
-    for (int s = 0; s < chunk; ++s) {
-      factors.a[s] = static_cast<float>(fa);
-      factors.n[s] = static_cast<float>(fn);
-      factors.g[s] = static_cast<float>(fg);
-      fa *= ampa_sub_.decay;
-      fn *= nmda_sub_.decay;
-      fg *= gaba_sub_.decay;
-    }
-    const bool first = s0 == 0, last = s0 + chunk == substeps;
-    const FastPass pass = chunk == kFastChunk ? fast_pass<kFastChunk>(first, last)
-                                              : fast_pass<1>(first, last);
-    pass(p, classify, factors, n, hs, v_mV.data(), dv_prev_mV_.data(), v_mV.data(),
+  for (int s = 0; s < substeps; ++s) {
+    const bool first = s == 0, last = s == substeps - 1;
+    const FastPass pass =
+        first ? (last ? vn_fast_substep<true, true> : vn_fast_substep<true, false>)
+              : (last ? vn_fast_substep<false, true> : vn_fast_substep<false, false>);
+    pass(p, classify, n, hs, fa, fn, fg, v_mV.data(), dv_prev_mV_.data(), v_mV.data(),
          refractory_until_ms.data(), v_next_mV_.data(), dv_next_mV_.data(), g_ampa_nS.data(),
          g_nmda_nS.data(), g_gaba_nS.data(), slow_flag_.data());
+    fa *= ampa_sub_.decay;
+    fn *= nmda_sub_.decay;
+    fg *= gaba_sub_.decay;
   }
   // Slow path for the few cells that are refractory for part of the step, or whose voltage
   // comes within kCrossingMarginMv of threshold in this step: the step is integrated again
