@@ -68,8 +68,9 @@ VnLayer::VnLayer(const VnParams& p, int n, double dt)
 }
 
 void VnLayer::FineBatch::resize(int n) {
-  for (auto* x : {&segment_start, &v,   &slope, &ga, &gn, &gg,    &fa,   &fn,    &fg,  &da, &dn,
-                  &dg,            &hf,  &back,  &crossed, &sub, &v0,  &v1,   &v_inf, &rate, &block})
+  for (auto* x :
+       {&segment_start, &v,       &slope, &ga, &gn, &gg,    &fa,   &fn,   &fg, &da, &dn, &dg, &hf,
+        &back,          &crossed, &sub,   &v0, &v1, &v_inf, &rate, &block})
     x->resize(padded_batch_size(n));
   partial.resize(padded_batch_size(n));
   partial_at.resize(n + kCompactSlack);
@@ -101,7 +102,7 @@ inline VnUpdate vn_update(const VnParams& p, double v, double ga, double gn, dou
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
-// What the pass over the step's last sub-steps decides per cell, besides its voltage.
+// What the step's last fast sub-step decides per cell besides its voltage (see vn_fast_substep).
 struct VnClassify {
   double t_ms, t_end, v_th, v_near;  // v_near: the threshold less the crossing margin
   double e_leak, decay_a, decay_n, decay_g;
@@ -161,7 +162,7 @@ template <bool kFirst, bool kLast>
       // Bitwise operators on the conditions (no short-circuit): the loop vectorises.
       const bool may_cross = (v_end >= c.v_th) | ((v_hi >= c.v_near) & (dv_end < 0.0));
       const bool slow = (r < c.t_end) & (refractory | may_cross);  // not held
-      flag[i] = slow;                                               // kSlowBit
+      flag[i] = slow;                                              // kSlowBit
       v_sub[i] = held ? c.e_leak : v_end;
       dv_sub[i] = held ? 0.0 : dv_end;
       ga[i] = slow ? ga_d : ga_d * c.decay_a;
@@ -174,9 +175,9 @@ template <bool kFirst, bool kLast>
   }
 }
 
-using FastPass = void (*)(VnParams, VnClassify, int, double, double, double, double,
-                          const double*, const double*, const double*, const double*, double*,
-                          double*, double*, double*, double*, int*);
+using FastPass = void (*)(VnParams, VnClassify, int, double, double, double, double, const double*,
+                          const double*, const double*, const double*, double*, double*, double*,
+                          double*, double*, int*);
 
 // The whole-step constants of the slow path's gather.
 struct FineConstants {
@@ -300,10 +301,9 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // extrapolated to the middle of the sub-step (predictor from the previous sub-step's slope).
   // The last sub-step also sorts the cells for the slow path and decays the conductances of
   // the others. Sub-steps outside, cells inside, so that the cell loop vectorises.
-  const VnClassify classify{t_ms,        t_end,         p.v_threshold_mV,
-                            p.v_threshold_mV - kCrossingMarginMv,
-                            p.e_leak_mV, ampa_.decay,   nmda_.decay,
-                            gaba_.decay};
+  const VnClassify classify{
+      t_ms,        t_end,       p.v_threshold_mV, p.v_threshold_mV - kCrossingMarginMv,
+      p.e_leak_mV, ampa_.decay, nmda_.decay,      gaba_.decay};
   double fa = ampa_sub_.average, fn = nmda_sub_.average, fg = gaba_sub_.average;
   for (int s = 0; s < substeps; ++s) {
     const bool first = s == 0, last = s == substeps - 1;

@@ -4,6 +4,8 @@
 // arithmetic). The parameters are drawn at run time so that no constant folding makes the two
 // forms differ, and cover refractory periods shorter than a step (the remainder after a spike)
 // and 1 to 4 fast sub-steps.
+#include "engine/neuron_vn.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,7 +16,6 @@
 #include "engine/fast_math.h"
 #include "engine/gate_table.h"
 #include "engine/membrane.h"
-#include "engine/neuron_vn.h"
 #include "engine/rng.h"
 
 namespace vorbench {
@@ -38,10 +39,8 @@ class ScalarVn {
   void step(double t_ms, std::vector<int>* spiking, std::vector<double>* times) {
     const VnParams& p = p_;
     const double h = dt_, hs = dt_ / substeps_, t_end = t_ms + h;
-    const SynapseStep step_a(h, p.tau_ampa_ms), step_n(h, p.tau_nmda_ms),
-        step_g(h, p.tau_gaba_ms);
-    const SynapseStep sub_a(hs, p.tau_ampa_ms), sub_n(hs, p.tau_nmda_ms),
-        sub_g(hs, p.tau_gaba_ms);
+    const SynapseStep step_a(h, p.tau_ampa_ms), step_n(h, p.tau_nmda_ms), step_g(h, p.tau_gaba_ms);
+    const SynapseStep sub_a(hs, p.tau_ampa_ms), sub_n(hs, p.tau_nmda_ms), sub_g(hs, p.tau_gaba_ms);
     const int k = VnLayer::kFineSubsteps;
     const SynapseStep fine_a(h / k, p.tau_ampa_ms), fine_n(h / k, p.tau_nmda_ms),
         fine_g(h / k, p.tau_gaba_ms);
@@ -57,11 +56,10 @@ class ScalarVn {
         const float b = static_cast<float>(gn[i]) * static_cast<float>(fn) * block;
         const float g = static_cast<float>(gg[i]) * static_cast<float>(fg);
         const float g_total = static_cast<float>(p.g_leak_nS) + a + b + g;
-        const float v_inf = (static_cast<float>(p.g_leak_nS * p.e_leak_mV) +
-                             a * static_cast<float>(p.e_ampa_mV) +
-                             b * static_cast<float>(p.e_nmda_mV) +
-                             g * static_cast<float>(p.e_gaba_mV)) /
-                            g_total;
+        const float v_inf =
+            (static_cast<float>(p.g_leak_nS * p.e_leak_mV) + a * static_cast<float>(p.e_ampa_mV) +
+             b * static_cast<float>(p.e_nmda_mV) + g * static_cast<float>(p.e_gaba_mV)) /
+            g_total;
         const float dv =
             (v_inf - vf) * one_minus_exp_neg_f(static_cast<float>(hs / p.c_pF) * g_total);
         dvs = dv;
@@ -102,8 +100,8 @@ class ScalarVn {
   Update update(double v0, double a, double n, double g, double block, double h) const {
     const double gn_eff = n * block;
     const double g_total = p_.g_leak_nS + a + gn_eff + g;
-    const double drive = p_.g_leak_nS * p_.e_leak_mV + a * p_.e_ampa_mV +
-                         gn_eff * p_.e_nmda_mV + g * p_.e_gaba_mV;
+    const double drive =
+        p_.g_leak_nS * p_.e_leak_mV + a * p_.e_ampa_mV + gn_eff * p_.e_nmda_mV + g * p_.e_gaba_mV;
     const double v_inf = drive / g_total;
     const double rate = g_total * (1.0 / p_.c_pF);
     return {v_inf + (v0 - v_inf) * exp_fast(-h * rate), v_inf, rate};
@@ -177,9 +175,8 @@ bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; 
 void expect_same(const std::vector<double>& layer, const std::vector<double>& scalar,
                  const char* what, int step) {
   for (std::size_t i = 0; i < layer.size(); ++i)
-    ASSERT_TRUE(same_bits(layer[i], scalar[i]))
-        << what << " of cell " << i << " at step " << step << ": " << layer[i] << " vs "
-        << scalar[i];
+    ASSERT_TRUE(same_bits(layer[i], scalar[i])) << what << " of cell " << i << " at step " << step
+                                                << ": " << layer[i] << " vs " << scalar[i];
 }
 
 struct Case {
@@ -192,7 +189,7 @@ TEST(VnLayerVectorised, MatchesTheCellAtATimeSchemeBitForBit) {
   // 203 cells: whole vectors and a remainder; steps of 0.25 ms and others; a refractory
   // period shorter than a step exercises the reset-and-integrate remainder.
   const Case cases[] = {{0.25, 2, 1.0}, {0.25, 1, 1.0}, {0.25, 3, 0.6},
-                        {0.1, 4, 0.05}, {0.5, 2, 0.3}, {0.25, 2, 0.1}};
+                        {0.1, 4, 0.05}, {0.5, 2, 0.3},  {0.25, 2, 0.1}};
   Rng rng(20261217);
   int total_spikes = 0, partial_steps = 0;
   for (const Case& c : cases) {
@@ -227,8 +224,8 @@ TEST(VnLayerVectorised, MatchesTheCellAtATimeSchemeBitForBit) {
       }
       const double t = k * c.dt_ms;
       for (int i = 0; i < cells; ++i)
-        partial_steps += layer.refractory_until_ms[i] > t &&
-                         layer.refractory_until_ms[i] < t + c.dt_ms;
+        partial_steps +=
+            layer.refractory_until_ms[i] > t && layer.refractory_until_ms[i] < t + c.dt_ms;
       li.clear();
       lt.clear();
       si.clear();
