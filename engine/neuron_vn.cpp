@@ -331,7 +331,7 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // first cell (results unread). A cell integrates [segment_start, t_end] finely from its state
   // at segment_start: the whole step from its start-of-step state (swapped into v_next_mV_,
   // dv_next_mV_ above), or, refractory, from the end of its refractory period at E_L; the
-  // latter are few and take their partial-step factors in a second, scalar loop.
+  // latter are few and take their partial-step factors in a second pass over them alone.
   FineBatch& f = fine_;
   const int padded = padded_batch_size(count);
   int* __restrict cells = slow_.data();

@@ -88,7 +88,7 @@ struct VnLayer final : NeuronLayer {
   struct FineBatch {
     std::vector<double> segment_start, v, slope, ga, gn, gg, fa, fn, fg, da, dn, dg, hf;
     std::vector<double> back;              // hs / hf: the fine slope back to a fast sub-step's
-    std::vector<int> partial, partial_at;  // per entry flags, and the flagged entries
+    std::vector<int> partial, partial_at;  // entry flags (refractory, then crossed), flagged ones
     std::vector<double> staged;            // the partial-step entries' factors (rows)
     std::vector<double> crossed, sub, v0, v1, v_inf, rate;  // the first crossing's sub-step
     std::vector<double> block;                              // NMDA block of the sub-step
