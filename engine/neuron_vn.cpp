@@ -102,7 +102,7 @@ inline VnUpdate vn_update(const VnParams& p, double v, double ga, double gn, dou
   return {v_inf + (v - v_inf) * exp_fast(-h_ms * rate), v_inf, rate};
 }
 
-// What the step's last fast sub-step decides per cell besides its voltage (see vn_fast_substep).
+// What the sorting of the cells after the fast sub-steps needs (see vn_sort_cells).
 struct VnClassify {
   double t_ms, t_end, v_th, v_near;  // v_near: the threshold less the crossing margin
   double e_leak, decay_a, decay_n, decay_g;
@@ -121,20 +121,12 @@ constexpr int kSlowBit = 1;  // on the slow path (integrates part or all of the 
 // sub-steps per cell doubles the dependency chain of an iteration and ran 1.2x slower.
 // kFirst: the step's first sub-step, from v_start, dv_start into v_sub, dv_sub (no copies
 // before it); otherwise v_sub, dv_sub in place.
-// kLast: the step's last sub-step, which also sorts the cells (the classification needs the
-// step's end): a cell is on the slow path (flag kSlowBit) if it is refractory for part of the
-// step, or if its voltage may cross threshold in the step (it ends above threshold, or ends
-// within the margin of it on the way down: a maximum inside the step; rising cells below
-// threshold are done). A cell refractory for the whole step is held at E_L here. The
-// conductances of the cells off the slow path decay over the step here; the slow path decays
-// its own cells' after reading them.
-template <bool kFirst, bool kLast>
-[[gnu::noinline]] void vn_fast_substep(
-    const VnParams p, const VnClassify c, int n, double hs, double fa, double fn, double fg,
-    const double* __restrict v_start, const double* __restrict dv_start,
-    const double* __restrict v_step_start, const double* __restrict refractory_until,
-    double* __restrict v_sub, double* __restrict dv_sub, double* __restrict ga,
-    double* __restrict gn, double* __restrict gg, int* __restrict flag) {
+template <bool kFirst>
+void vn_fast_substep(const VnParams p, int n, double hs, double fa, double fn, double fg,
+                     const double* __restrict v_start, const double* __restrict dv_start,
+                     double* __restrict v_sub, double* __restrict dv_sub,
+                     const double* __restrict ga, const double* __restrict gn,
+                     const double* __restrict gg) {
   const float g_leak = static_cast<float>(p.g_leak_nS),
               leak_drive = static_cast<float>(p.g_leak_nS * p.e_leak_mV),
               e_ampa = static_cast<float>(p.e_ampa_mV), e_nmda = static_cast<float>(p.e_nmda_mV),
@@ -147,37 +139,46 @@ template <bool kFirst, bool kLast>
     const float v_block = vf + 0.5f * static_cast<float>(kFirst ? dv_start[i] : dv_sub[i]);
     // Eq. (9), as nmda_block() in single precision.
     const float block = 1.0f / (1.0f + exp_fast_f(-0.062f * v_block) * (1.2f / 3.57f));
-    const double ga_d = ga[i], gn_d = gn[i], gg_d = gg[i];
-    const float a = static_cast<float>(ga_d) * fa_f, b = static_cast<float>(gn_d) * fn_f * block,
-                g = static_cast<float>(gg_d) * fg_f;
+    const float a = static_cast<float>(ga[i]) * fa_f, b = static_cast<float>(gn[i]) * fn_f * block,
+                g = static_cast<float>(gg[i]) * fg_f;
     const float g_total = g_leak + a + b + g;
     const float v_inf = (leak_drive + a * e_ampa + b * e_nmda + g * e_gaba) / g_total;
     const float dv = (v_inf - vf) * one_minus_exp_neg_f(h_per_c * g_total);
-    const double v_end = v + dv, dv_end = dv;
-    if constexpr (kLast) {
-      const double r = refractory_until[i], v0 = v_step_start[i];
-      const bool held = r >= c.t_end;
-      const bool refractory = r > c.t_ms;
-      const double v_hi = v0 > v_end ? v0 : v_end;
-      // Bitwise operators on the conditions (no short-circuit): the loop vectorises.
-      const bool may_cross = (v_end >= c.v_th) | ((v_hi >= c.v_near) & (dv_end < 0.0));
-      const bool slow = (r < c.t_end) & (refractory | may_cross);  // not held
-      flag[i] = slow;                                              // kSlowBit
-      v_sub[i] = held ? c.e_leak : v_end;
-      dv_sub[i] = held ? 0.0 : dv_end;
-      ga[i] = slow ? ga_d : ga_d * c.decay_a;
-      gn[i] = slow ? gn_d : gn_d * c.decay_n;
-      gg[i] = slow ? gg_d : gg_d * c.decay_g;
-    } else {
-      v_sub[i] = v_end;
-      dv_sub[i] = dv_end;
-    }
+    dv_sub[i] = dv;
+    v_sub[i] = v + dv;
   }
 }
 
-using FastPass = void (*)(VnParams, VnClassify, int, double, double, double, double, const double*,
-                          const double*, const double*, const double*, double*, double*, double*,
-                          double*, double*, int*);
+// After the fast sub-steps, sorts the cells (one vectorised pass; fused into the last fast
+// sub-step it ran slower): a cell is on the slow path (flag kSlowBit) if it is refractory for
+// part of the step, or if its voltage may cross threshold in the step (it ends above
+// threshold, or ends within the margin of it on the way down: a maximum inside the step;
+// rising cells below threshold are done). A cell refractory for the whole step is held at E_L
+// here and stays off the slow list. The conductances of the cells off the slow path decay over
+// the step here; the slow path decays its own cells' after reading them.
+[[gnu::noinline]] void vn_sort_cells(const VnClassify c, int n, const double* __restrict v0,
+                                     const double* __restrict refractory_until,
+                                     double* __restrict v1, double* __restrict dv_last,
+                                     double* __restrict ga, double* __restrict gn,
+                                     double* __restrict gg, int* __restrict flag) {
+  for (int i = 0; i < n; ++i) {
+    // Every operand loaded unconditionally and the conditions combined with bitwise operators
+    // (no short-circuit): the loop vectorises.
+    const double r = refractory_until[i], v_end = v1[i], dv_end = dv_last[i], ga_i = ga[i],
+                 gn_i = gn[i], gg_i = gg[i];
+    const bool held = r >= c.t_end;
+    const bool refractory = r > c.t_ms;
+    const double v_hi = v0[i] > v_end ? v0[i] : v_end;
+    const bool may_cross = (v_end >= c.v_th) | ((v_hi >= c.v_near) & (dv_end < 0.0));
+    const bool slow = (r < c.t_end) & (refractory | may_cross);  // not held
+    flag[i] = slow;                                              // kSlowBit
+    v1[i] = held ? c.e_leak : v_end;
+    dv_last[i] = held ? 0.0 : dv_end;
+    ga[i] = slow ? ga_i : ga_i * c.decay_a;
+    gn[i] = slow ? gn_i : gn_i * c.decay_n;
+    gg[i] = slow ? gg_i : gg_i * c.decay_g;
+  }
+}
 
 // The whole-step constants of the slow path's gather.
 struct FineConstants {
@@ -299,24 +300,23 @@ void VnLayer::step(double t_ms, std::vector<int>* spiking, std::vector<double>* 
   // Fast path for every cell (vectorised): `substeps` exponential-Euler sub-steps, each with
   // the exact sub-step averages of the decaying conductances and the NMDA block at the voltage
   // extrapolated to the middle of the sub-step (predictor from the previous sub-step's slope).
-  // The last sub-step also sorts the cells for the slow path and decays the conductances of
-  // the others. Sub-steps outside, cells inside, so that the cell loop vectorises.
-  const VnClassify classify{
-      t_ms,        t_end,       p.v_threshold_mV, p.v_threshold_mV - kCrossingMarginMv,
-      p.e_leak_mV, ampa_.decay, nmda_.decay,      gaba_.decay};
+  // Sub-steps outside, cells inside, so that the cell loop vectorises.
   double fa = ampa_sub_.average, fn = nmda_sub_.average, fg = gaba_sub_.average;
   for (int s = 0; s < substeps; ++s) {
-    const bool first = s == 0, last = s == substeps - 1;
-    const FastPass pass =
-        first ? (last ? vn_fast_substep<true, true> : vn_fast_substep<true, false>)
-              : (last ? vn_fast_substep<false, true> : vn_fast_substep<false, false>);
-    pass(p, classify, n, hs, fa, fn, fg, v_mV.data(), dv_prev_mV_.data(), v_mV.data(),
-         refractory_until_ms.data(), v_next_mV_.data(), dv_next_mV_.data(), g_ampa_nS.data(),
-         g_nmda_nS.data(), g_gaba_nS.data(), slow_flag_.data());
+    (s == 0 ? vn_fast_substep<true> : vn_fast_substep<false>)(p, n, hs, fa, fn, fg, v_mV.data(),
+                                                              dv_prev_mV_.data(), v_next_mV_.data(),
+                                                              dv_next_mV_.data(), g_ampa_nS.data(),
+                                                              g_nmda_nS.data(), g_gaba_nS.data());
     fa *= ampa_sub_.decay;
     fn *= nmda_sub_.decay;
     fg *= gaba_sub_.decay;
   }
+  const VnClassify classify{
+      t_ms,        t_end,       p.v_threshold_mV, p.v_threshold_mV - kCrossingMarginMv,
+      p.e_leak_mV, ampa_.decay, nmda_.decay,      gaba_.decay};
+  vn_sort_cells(classify, n, v_mV.data(), refractory_until_ms.data(), v_next_mV_.data(),
+                dv_next_mV_.data(), g_ampa_nS.data(), g_nmda_nS.data(), g_gaba_nS.data(),
+                slow_flag_.data());
   // Slow path for the few cells that are refractory for part of the step, or whose voltage
   // comes within kCrossingMarginMv of threshold in this step: the step is integrated again
   // with kFineSubsteps sub-steps, and a crossing is solved for exactly inside its sub-step.
