@@ -1,6 +1,5 @@
 #include "engine/network.h"
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -190,32 +189,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 // Weight updates of a step's deliveries from which they are spread over the threads.
 constexpr double kSpreadUpdates = 2000;
-// The tasks of step_layers_and_ltd before the LTD parts: the PC, IO and VN layers and the
-// MF-VN traces' decay.
+// The tasks of step_layers_and_ltd before the LTD parts: the PC and IO layers, the MF-VN
+// traces' decay and the VN layer.
 constexpr int kLayerTasks = 4;
 inline double elapsed_ns(Clock::time_point& mark) {
   const auto now = Clock::now();
   const double ns = std::chrono::duration<double, std::nano>(now - mark).count();
   mark = now;
   return ns;
-}
-}  // namespace
-
-namespace {
-// Ranges of [0, n) for `parts` tasks with about as many of `rows` each: bounds[p] is the
-// (p m / parts)-th smallest of the m rows, so a row (also one given twice) lies in exactly one
-// range [bounds[p], bounds[p + 1]). The MF-VN LTD rows are those of the step's PC spikes, and
-// the two groups' PCs fire at different rates over a cycle: ranges of equal length gave one
-// thread up to twice the rows of the other.
-void ranges_by_rows(const std::vector<int>& rows, int n, int parts, std::vector<int>* sorted,
-                    std::vector<int>* bounds) {
-  sorted->assign(rows.begin(), rows.end());
-  std::sort(sorted->begin(), sorted->end());
-  const std::size_t m = sorted->size();
-  bounds->assign(static_cast<std::size_t>(parts) + 1, n);
-  (*bounds)[0] = 0;
-  for (int p = 1; p < parts && m > 0; ++p)
-    (*bounds)[p] = (*sorted)[std::min(m - 1, static_cast<std::size_t>(p) * m / parts)];
 }
 }  // namespace
 
@@ -323,10 +304,14 @@ void Network::step() {
 }
 
 void Network::step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd) {
-  // Time-driven layers, t -> t + dt, and the LTD rows: tasks 0-2 the PC, IO and VN layers (the
-  // longest first), task 3 the MF-VN traces' decay, then one task per part of the weight rows. Each writes only its own layer's
-  // state and spikes, or its own rows, so the order in which threads take them is immaterial.
-  // The LTD rows read the spikes delivered this step while the layers write the next ones.
+  // Time-driven layers, t -> t + dt, and the LTD rows: tasks 0-3 the PC layer, the IO layer,
+  // the MF-VN traces' decay and the VN layer, then one task per part of the weight rows. Each
+  // writes only its own layer's state and spikes, or its own rows, so the order in which threads
+  // take them is immaterial. The LTD rows read the spikes delivered this step while the layers
+  // write the next ones. The pool gives thread j the tasks j, j + threads, ... first (as in the
+  // deliveries above, part j of the rows): with two threads, the caller the PC layer, the decay
+  // and the LTD's first part (its own delivery rows, still in its caches), the worker the IO
+  // and VN layers and the second part, about the same time each at x8.
   pc_delivered_.swap(pc_spikes_);
   io_delivered_.swap(io_spikes_);
   pc_spikes_.clear();
@@ -337,8 +322,6 @@ void Network::step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd) {
   vn_times_.clear();
   const int ltd_tasks = pfpc_ltd || mfvn_ltd ? parts_ : 0;
   const int tasks = kLayerTasks + ltd_tasks;
-  if (mfvn_ltd && parts_ > 1)
-    ranges_by_rows(pc_delivered_, mfvn_.n_vn(), parts_, &ltd_rows_sorted_, &ltd_vn_bounds_);
   // Profiling: each task's own time (with threads they overlap, so the parts add up to more
   // than the wall time); the LTD tasks' PF-PC and MF-VN parts apart.
   if (profile) task_ns_.assign(kLayerTasks + 2 * ltd_tasks, 0.0);
@@ -350,13 +333,13 @@ void Network::step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd) {
     } else if (k == 1) {
       io_.step(t, &io_spikes_, &io_times_);
     } else if (k == 2) {
-      vn_.step(t, &vn_spikes_, &vn_times_);
-    } else if (k == 3) {
       // The MF-VN traces to t + dt. Nothing else in this section reads them (the LTD rows use
       // the MF traces taken in begin_pc_spikes; the PC traces are read by the next step's LTP),
       // and after the section the other threads would wait for it: at x8 its 57 KB come from
       // the shared cache (4 % of a step on one thread).
       mfvn_.advance(params_.dt_ms);
+    } else if (k == 3) {
+      vn_.step(t, &vn_spikes_, &vn_times_);
     } else {
       const int part = k - kLayerTasks;
       int b0, b1;
@@ -367,11 +350,8 @@ void Network::step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd) {
       }
       if (profile) task_ns_[k] += elapsed_ns(mark);
       if (mfvn_ltd) {
-        if (parts_ == 1) {
-          mfvn_.pc_ltd_rows(pc_delivered_, 0, mfvn_.n_vn());
-        } else {
-          mfvn_.pc_ltd_rows(pc_delivered_, ltd_vn_bounds_[part], ltd_vn_bounds_[part + 1]);
-        }
+        ThreadPool::split(mfvn_.n_vn(), parts_, part, &b0, &b1);
+        mfvn_.pc_ltd_rows(pc_delivered_, b0, b1);
       }
       if (profile) task_ns_[k + ltd_tasks] += elapsed_ns(mark);
       return;
@@ -381,8 +361,8 @@ void Network::step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd) {
   if (profile) {
     times_.pc_ns += task_ns_[0];
     times_.io_ns += task_ns_[1];
-    times_.vn_ns += task_ns_[2];
-    times_.mfvn_ns += task_ns_[3];
+    times_.mfvn_ns += task_ns_[2];
+    times_.vn_ns += task_ns_[3];
     for (int part = 0; part < ltd_tasks; ++part) {
       times_.pfpc_ns += task_ns_[kLayerTasks + part];
       times_.mfvn_ns += task_ns_[kLayerTasks + ltd_tasks + part];

@@ -226,7 +226,6 @@ class Network {
   std::vector<double> pc_times_, io_times_, vn_times_;
   std::vector<int> gc_now_, mf_now_, teach_now_;
   std::vector<int> pc_delivered_, io_delivered_;  // this step's delivered spikes, for the LTD
-  std::vector<int> ltd_rows_sorted_, ltd_vn_bounds_;  // the MF-VN LTD parts' VN ranges
 
   std::unique_ptr<ThreadPool> pool_;  // network.threads > 1
   int parts_ = 1;                     // row ranges per weight matrix: network.threads

@@ -1,9 +1,13 @@
 // A persistent pool of threads for the network's per-step work (network.threads): the workers
 // start once with the network and wait between steps, so that a 0.25 ms step costs no thread
 // creation, only a wake-up. run(count, task) runs task(0) .. task(count - 1), each exactly once,
-// over the caller and the workers, and returns when all have finished. Which thread runs which
-// task is not fixed (the first free one takes the next), so the tasks must not depend on it:
-// each writes its own part of the data, and the results are those of running them one by one.
+// over the caller and the workers, and returns when all have finished. Thread j (the caller 0,
+// the workers 1 ..) takes its own tasks j, j + threads, ... first and then any other that is
+// still unclaimed, so a thread without a core delays only the task it has claimed. The tasks
+// must not depend on which thread runs them: each writes its own part of the data, and the
+// results are those of running them one by one. The preference is for the caches: a caller
+// that gives part j of its data to task j in every call gets each part on one core (at x8 on
+// two threads, 1.2x less wall time than the first free thread taking the next task).
 #pragma once
 
 #include <atomic>
@@ -45,17 +49,19 @@ class ThreadPool {
  private:
   using Fn = void (*)(void*, int);
   void run_erased(int count, Fn fn, void* ctx);
-  void worker_loop();
-  // Claims and runs tasks of generation `generation` until none is left (or a newer job is up).
-  void take_tasks(std::uint32_t generation);
+  void worker_loop(int self);
+  // Claims and runs tasks of generation `generation` until none is left (or a newer job is up);
+  // `self` is the thread's index (the caller 0, the workers 1 ..).
+  void take_tasks(std::uint32_t generation, int self);
 
-  // A task is claimed by a compare-and-swap on job_: generation (high 32 bits), the next task
-  // (bits 16-31) and the task count (low 16 bits) in one word, so that a worker that wakes late
-  // cannot claim a task of a finished job. The caller waits only for claimed tasks: when the
-  // workers are slow to wake (a loaded machine), it runs the tasks itself.
-  static std::uint64_t pack(std::uint32_t generation, int next, int count) {
-    return static_cast<std::uint64_t>(generation) << 32 | static_cast<std::uint64_t>(next) << 16 |
-           static_cast<std::uint64_t>(count);
+  // A task is claimed by a compare-and-swap on job_: generation (high 32 bits), the task count
+  // (bits 16-31) and, up to 16 tasks, a bit per claimed task (low 16 bits; beyond 16 tasks, the
+  // next task in order) in one word, so that a worker that wakes late cannot claim a task of a
+  // finished job. The caller waits only for claimed tasks: when the workers are slow to wake (a
+  // loaded machine), it runs the tasks itself.
+  static std::uint64_t pack(std::uint32_t generation, int count, std::uint32_t low) {
+    return static_cast<std::uint64_t>(generation) << 32 | static_cast<std::uint64_t>(count) << 16 |
+           low;
   }
   std::vector<std::thread> workers_;
   // The job's function (written before job_ publishes its generation; read only by a thread that

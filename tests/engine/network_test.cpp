@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <set>
@@ -364,10 +366,12 @@ TEST(Network, TwoThreadsGiveTheBitsOfOne) {
 TEST(ThreadPool, RunsEachTaskOnceAndRethrows) {
   ThreadPool pool(3);
   EXPECT_EQ(pool.size(), 3);
-  std::vector<int> runs(7, 0);
-  for (int call = 0; call < 2000; ++call)
-    pool.run(static_cast<int>(runs.size()), [&](int k) { ++runs[k]; });
-  for (int k = 0; k < 7; ++k) EXPECT_EQ(runs[k], 2000) << "task " << k;
+  // 7 tasks: claimed by a bit each, every thread its own first; 40: claimed in order.
+  for (const int count : {7, 40}) {
+    std::vector<int> runs(count, 0);
+    for (int call = 0; call < 2000; ++call) pool.run(count, [&](int k) { ++runs[k]; });
+    for (int k = 0; k < count; ++k) EXPECT_EQ(runs[k], 2000) << "task " << k << " of " << count;
+  }
   EXPECT_THROW(pool.run(4,
                         [](int k) {
                           if (k == 2) throw std::runtime_error("task 2");
@@ -383,6 +387,28 @@ TEST(ThreadPool, RunsEachTaskOnceAndRethrows) {
     covered = end;
   }
   EXPECT_EQ(covered, 200);
+}
+
+// A thread's own tasks are only preferred: task 1 (the worker's) waits for task 3 (also the
+// worker's), so when the worker holds task 1 the caller must take task 3 from it. Without that
+// the call would wait for the 5 s timeout and fail.
+TEST(ThreadPool, AThreadTakesAnotherThreadsTaskThatIsStillUnclaimed) {
+  ThreadPool pool(2);
+  for (int call = 0; call < 200; ++call) {
+    std::atomic<bool> three_ran{false};
+    bool timed_out = false;
+    pool.run(4, [&](int k) {
+      if (k == 3) three_ran.store(true);
+      if (k != 1) return;
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+      while (!three_ran.load())
+        if (std::chrono::steady_clock::now() > deadline) {
+          timed_out = true;
+          return;
+        }
+    });
+    ASSERT_FALSE(timed_out) << "call " << call << ": task 3 never ran while task 1 waited";
+  }
 }
 
 }  // namespace
