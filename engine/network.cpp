@@ -341,7 +341,9 @@ void Network::step_layers_and_ltd(double t, bool pfpc_ltd, bool mfvn_ltd) {
     } else if (k == 3) {
       vn_.step(t, &vn_spikes_, &vn_times_);
     } else {
-      const int part = k - kLayerTasks;
+      // Part k mod threads: the pool gives task k to thread k mod threads first, and thread j
+      // delivers part j of the MF-VN rows above (the LTD tasks k cover each part once).
+      const int part = k % parts_;
       int b0, b1;
       if (pfpc_ltd) {
         // By PFs, in whole cache lines (8 weights) so that no two parts write one line.
