@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace vorbench {
 namespace {
@@ -57,6 +58,21 @@ TEST(HugePages, ASmallMatrixIsLeftAsItWas) {
   assign_on_huge_pages(&w, 1000, -1.5);
   ASSERT_EQ(w.size(), 1000u);
   for (double x : w) ASSERT_EQ(x, -1.5);
+}
+
+// What the program does at start-up (apps/main.cpp): the heap's growth advised, and small
+// allocations after it on huge pages. In the kernel's "madvise" mode (Debian's) the heap has no
+// huge pages without the advice.
+TEST(HugePages, SmallArraysAllocatedAfterTheHeapAdviceAreOnHugePages) {
+  const std::string mode = thp_mode();
+  if (mode != "always" && mode != "madvise")
+    GTEST_SKIP() << "this kernel's transparent huge pages are '" << mode << "'";
+  if (!advise_heap_huge_pages(std::size_t{64} << 20))
+    GTEST_SKIP() << "no glibc heap to advise here (a sanitizer's allocator, or not glibc)";
+  std::vector<std::vector<double>> arrays(1000);  // 16 MB in 16 KB arrays, as a layer's state
+  for (auto& a : arrays) a.assign(2048, 1.0);
+  EXPECT_GT(huge_kb_at(arrays.back().data()), 0) << "the small arrays are on 4 KB pages";
+  EXPECT_EQ(arrays[500][100], 1.0);
 }
 
 }  // namespace
