@@ -31,7 +31,7 @@ foreach(entry ${VORBENCH_COMMAND_NEEDS})
 endforeach()
 list(REMOVE_DUPLICATES VORBENCH_COMMAND_LIBRARIES)
 
-add_executable(vorbench main.cpp ${VORBENCH_COMMAND_SOURCES})
+add_executable(vorbench main.cpp process.cpp ${VORBENCH_COMMAND_SOURCES})
 target_include_directories(vorbench PRIVATE "${CMAKE_SOURCE_DIR}")
 target_link_libraries(vorbench PRIVATE vorbench_experiment vorbench_engine vorbench_common
                       ${VORBENCH_COMMAND_LIBRARIES} CLI11::CLI11 Threads::Threads)

@@ -8,11 +8,19 @@
 // --max-spread (20%), it prints the passes and `NO HEADLINE: ...` instead of the two factors and
 // exits 1. `--set network.scale=N` benchmarks the network N times the paper's size.
 //
+// `vorbench bench --against OTHER`: the same benchmark of this binary and of another vorbench
+// binary (say a build of the release before), as child processes one after the other in
+// alternating order, --rounds times; per round the least CPU and the least wall of each, their
+// ratios other / this, and whether the two engines gave the same spike counts and mean weights
+// to the last bit. Last lines `cpu_speedup: A-B` and `wall_speedup: C-D` over the rounds whose
+// passes agree within --max-spread. On a shared machine only binaries run alternately compare.
+//
 // `vorbench bench --realtime`: the RT supervisor against the wall clock (the measurement that
 // cannot be a test, since it depends on the machine's load): realtime runs of a small network
 // with injected work, with and without the supervisor; prints the steps within 0 <= gap <= rtgap
 // and the time at each contingency level, and, last, `steps_within_bounds_percent: Z`.
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -21,6 +29,7 @@
 #include <fstream>
 #include <iostream>
 #include <numbers>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -47,6 +56,9 @@ struct BenchOptions {
   bool realtime = false;
   int trials = 3;
   double learning_load_us = 200.0, propagation_load_us = 100.0;
+  // --against: another vorbench binary, benchmarked alternately with this one `rounds` times.
+  std::string against;
+  int rounds = 3;
 };
 
 // CPU time of the whole process (all threads), seconds.
@@ -154,6 +166,11 @@ void run_engine_bench(const BenchOptions& o) {
               io / T / (2 * p.cells_per_group), vn / T / (2 * p.cells_per_group));
   std::printf("mean weights: PF-PC %.4f nS  MF-VN %.4f nS\n", timed.mean_pfpc_nS,
               timed.mean_mfvn_nS);
+  // Every digit, so that `bench --against` tells whether two engines gave the same results.
+  std::printf(
+      "exact, for comparing engines: spikes MF %lld GC %lld PC %lld IO %lld VN %lld; mean "
+      "weights %a %a nS\n",
+      mf, gc, pc, io, vn, timed.mean_pfpc_nS, timed.mean_mfvn_nS);
   const auto& t = profiled.times;
   const double total_ns =
       t.inputs_ns + t.propagation_ns + t.pfpc_ns + t.mfvn_ns + t.pc_ns + t.io_ns + t.vn_ns;
@@ -221,6 +238,144 @@ void run_engine_bench(const BenchOptions& o) {
   }
   std::printf("cpu_realtime_factor: %.2f\n", T / passes[best_cpu].cpu_s);
   std::printf("realtime_factor: %.2f\n", T / wall_s);
+}
+
+// What one `bench` of an engine binary printed: its unprofiled passes' wall and CPU times and
+// its exact line ("" from a binary that does not print one).
+struct BenchFigures {
+  std::vector<double> wall_s, cpu_s;
+  std::string exact;
+  double least_wall() const { return *std::min_element(wall_s.begin(), wall_s.end()); }
+  double least_cpu() const { return *std::min_element(cpu_s.begin(), cpu_s.end()); }
+  double spread_percent() const {
+    return 100.0 * (*std::max_element(wall_s.begin(), wall_s.end()) / least_wall() - 1.0);
+  }
+};
+
+// The last lines of a program's output, for a message about it.
+std::string output_tail(const std::string& out) {
+  std::size_t from = out.size();
+  for (int lines = 0; lines < 6 && from > 0; ++lines) from = out.rfind('\n', from - 1);
+  return from == std::string::npos || from == 0 ? out : out.substr(from + 1);
+}
+
+// The numbers after "...: " up to the unit (" 0.102 0.101 s ..." -> {0.102, 0.101}).
+std::vector<double> numbers_after_colon(const std::string& line) {
+  std::istringstream in(line.substr(line.find(':') + 1));
+  std::vector<double> out;
+  for (double x; in >> x;) out.push_back(x);
+  return out;
+}
+
+BenchFigures parse_bench_output(const std::string& binary, const std::string& out) {
+  BenchFigures f;
+  std::istringstream in(out);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("wall of ", 0) == 0 && line.find(" unprofiled passes:") != std::string::npos)
+      f.wall_s = numbers_after_colon(line);
+    else if (line.rfind("cpu of the same passes:", 0) == 0)
+      f.cpu_s = numbers_after_colon(line);
+    else if (line.rfind("exact, for comparing engines:", 0) == 0)
+      f.exact = line.substr(line.find(':') + 2);
+  }
+  if (f.wall_s.empty() || f.wall_s.size() != f.cpu_s.size())
+    throw std::runtime_error(
+        "bench --against: the output of " + binary +
+        " has no 'wall of N unprofiled passes' and 'cpu of the same passes' lines of one length. "
+        "Fix: give --against the path of a vorbench binary. Its output ended:\n" +
+        output_tail(out));
+  return f;
+}
+
+// The options of this call, for the same benchmark in a child process. Its passes are always
+// reported (--max-spread is applied here, to both binaries alike).
+std::string bench_arguments(const BenchOptions& o) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, " bench --seconds %.17g --peak %.17g --seed %llu --repeat %d",
+                o.seconds, o.peak_deg_s, static_cast<unsigned long long>(o.seed), o.repeat);
+  std::string args = buf;
+  args += " --max-spread 1e9";
+  if (o.dt_ms > 0) {
+    std::snprintf(buf, sizeof buf, " --dt-ms %.17g", o.dt_ms);
+    args += buf;
+  }
+  for (const auto& s : o.sets) args += " --set " + shell_quote(s);
+  return args;
+}
+
+BenchFigures run_bench_of(const std::string& binary, const BenchOptions& o) {
+  int status = 0;
+  const std::string out = shell(shell_quote(binary) + bench_arguments(o), &status);
+  if (status != 0)
+    throw std::runtime_error("bench --against: " + binary + " bench exited with status " +
+                             std::to_string(status) + "; its output ended:\n" + output_tail(out));
+  return parse_bench_output(binary, out);
+}
+
+void run_against(const BenchOptions& o) {
+  if (::access(o.against.c_str(), X_OK) != 0)
+    throw std::runtime_error("bench --against: " + o.against +
+                             " is not an executable file. Fix: give the path of another vorbench "
+                             "binary, e.g. a build of the release before");
+  const std::string self = self_binary();
+  const std::string load_at_start = load_average();
+  std::printf("bench --against %s: this binary (%s) and the other alternately, %d round%s of%s\n",
+              o.against.c_str(), self.c_str(), o.rounds, o.rounds == 1 ? "" : "s",
+              bench_arguments(o).c_str());
+  std::printf(
+      "speed-up = other / this (above 1: this binary is faster); least CPU and least wall "
+      "of each call's %d passes\n",
+      o.repeat);
+  std::fflush(stdout);
+  std::vector<double> cpu_ratio, wall_ratio;
+  std::string same = "yes";
+  const double start_s = wall_now_s();
+  for (int r = 0; r < o.rounds; ++r) {
+    // Alternating order: a machine that speeds up or slows down over a round favours neither.
+    const bool other_first = r % 2 == 0;
+    BenchFigures other, here;
+    if (other_first) other = run_bench_of(o.against, o);
+    here = run_bench_of(self, o);
+    if (!other_first) other = run_bench_of(o.against, o);
+    const double spread = std::max(other.spread_percent(), here.spread_percent());
+    const bool kept = spread <= o.max_spread_percent;
+    std::printf(
+        "round %d (%s first): other cpu %.3f s wall %.3f s | this cpu %.3f s wall %.3f s "
+        "| cpu %.2fx wall %.2fx%s\n",
+        r + 1, other_first ? "other" : "this", other.least_cpu(), other.least_wall(),
+        here.least_cpu(), here.least_wall(), other.least_cpu() / here.least_cpu(),
+        other.least_wall() / here.least_wall(),
+        kept ? "" : "  (left out: the passes spread by more than --max-spread)");
+    std::fflush(stdout);
+    if (kept) {
+      cpu_ratio.push_back(other.least_cpu() / here.least_cpu());
+      wall_ratio.push_back(other.least_wall() / here.least_wall());
+    }
+    if (other.exact.empty() || here.exact.empty())
+      same = "unknown (a binary that prints no exact line)";
+    else if (other.exact != here.exact)
+      same = "NO (other: " + other.exact + "; this: " + here.exact + ")";
+    const double elapsed = wall_now_s() - start_s;
+    std::fprintf(stderr, "bench --against: round %d/%d, %.0f s elapsed, ETA %.0f s\n", r + 1,
+                 o.rounds, elapsed, elapsed / (r + 1) * (o.rounds - r - 1));
+  }
+  std::printf("same spike counts and mean weights as the other: %s\n", same.c_str());
+  print_load(load_at_start);
+  if (cpu_ratio.empty())
+    throw std::runtime_error(
+        "bench --against: in every round the passes of a binary disagreed by more than "
+        "--max-spread, so there is no speed-up; the machine's speed changed during the run (see "
+        "the load average). Fix: run again on a quieter machine");
+  auto range = [](const std::vector<double>& x) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.2f-%.2f", *std::min_element(x.begin(), x.end()),
+                  *std::max_element(x.begin(), x.end()));
+    return std::string(buf);
+  };
+  std::printf("cpu_speedup: %s (%zu of %d rounds)\n", range(cpu_ratio).c_str(), cpu_ratio.size(),
+              o.rounds);
+  std::printf("wall_speedup: %s (%zu of %d rounds)\n", range(wall_ratio).c_str(), wall_ratio.size(),
+              o.rounds);
 }
 
 struct RealtimePass {
@@ -309,8 +464,19 @@ const vorbench::app::CommandRegistration kBench{
       cmd->add_option("--propagation-load-us", opts->propagation_load_us,
                       "--realtime: injected propagation work per network step, us")
           ->check(CLI::NonNegativeNumber);
+      cmd->add_option("--against", opts->against,
+                      "another vorbench binary: both benchmarked alternately (--rounds), with "
+                      "their speed-up and whether their results are bit for bit the same");
+      cmd->add_option("--rounds", opts->rounds, "--against: rounds of both binaries")
+          ->check(CLI::Range(1, 100));
       cmd->callback([opts] {
-        if (opts->realtime)
+        if (!opts->against.empty() && opts->realtime)
+          throw std::runtime_error(
+              "bench: --against compares the engine benchmark, not --realtime. Fix: leave out "
+              "one of them");
+        if (!opts->against.empty())
+          run_against(*opts);
+        else if (opts->realtime)
           run_realtime_bench(*opts);
         else
           run_engine_bench(*opts);

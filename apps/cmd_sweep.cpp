@@ -25,28 +25,6 @@ namespace fs = std::filesystem;
 
 std::string scenarios_dir() { return (fs::path(VORBENCH_SOURCE_DIR) / "scenarios").string(); }
 
-std::string self_binary() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw std::runtime_error("cannot find the vorbench binary (/proc/self/exe)");
-  return p.string();
-}
-
-// The output of a shell command, and its exit status (-1: it could not run).
-std::string shell(const std::string& command, int* status) {
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) {
-    *status = -1;
-    return "";
-  }
-  std::string out;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, pipe)) out += buf;
-  const int s = ::pclose(pipe);
-  *status = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
-  return out;
-}
-
 bool on_path(const std::string& program) {
   int status = 0;
   shell("command -v " + program + " >/dev/null", &status);

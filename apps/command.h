@@ -39,6 +39,14 @@ CLI::Validator non_negative_number();
 void install_stop_handlers();
 std::function<void(const std::string&, int, int, double)> run_progress();
 
+// Other programs (apps/process.cpp). The path of this vorbench binary (/proc/self/exe).
+std::string self_binary();
+// The output (stdout and stderr) of a shell command, and its exit status (-1: it could not run or
+// was killed).
+std::string shell(const std::string& command, int* status);
+// TEXT in single quotes for the shell.
+std::string shell_quote(const std::string& text);
+
 // Names a mistyped command or option before CLI11 parses (it would report "A subcommand is
 // required" or miscount positionals instead): the word, the command it was given to, and the
 // closest known word. Returns "" when every word is known.

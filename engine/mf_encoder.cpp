@@ -59,8 +59,14 @@ void MfEncoder::spikes(double h, double dt_ms, std::vector<int>* fibres) {
     return;
   }
   // One uniform draw per fibre and step, whatever the rates: the stream stays aligned in time.
-  for (int j = 0; j < params.fibres; ++j)
-    if (rng.uniform() < spike_probability_[j]) fibres->push_back(j);
+  // The generator is copied into a local for the loop: as a member, its state went through
+  // memory at every draw (push_back may alias it), which put a store and a load on the
+  // generator's dependent chain (~2x the time per draw). The same draws, in the same order.
+  Rng local = rng;
+  const double* p = spike_probability_.data();
+  for (int j = 0, n = params.fibres; j < n; ++j)
+    if (local.uniform() < p[j]) fibres->push_back(j);
+  rng = local;
 }
 
 void MfEncoder::state_fields(StateFields* out) {

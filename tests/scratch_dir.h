@@ -3,8 +3,10 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -49,6 +51,13 @@ class ScratchDirTest : public ::testing::Test {
   }
   static void rewrite(const std::string& path, const std::string& text) {
     std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
+  }
+  // Runs `'BINARY' ARGS` with its stdout and stderr into the scratch folder's log.txt; returns
+  // its exit code (-1: it did not exit by itself).
+  int run_logged(const std::string& binary, const std::string& args) const {
+    const std::string cmd = "'" + binary + "' " + args + " > '" + dir("log.txt") + "' 2>&1";
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
 
  private:

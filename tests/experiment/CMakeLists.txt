@@ -37,8 +37,8 @@ target_compile_definitions(experiment_fault_tests PRIVATE VORBENCH_SOURCE_DIR="$
 add_dependencies(experiment_fault_tests vorbench)
 gtest_discover_tests(experiment_fault_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
-# --save-state / --load-state through the command line, on the built binary.
-add_executable(experiment_cli_tests state_cli_test.cpp)
+# --save-state / --load-state and `bench --against` through the command line, on the built binary.
+add_executable(experiment_cli_tests state_cli_test.cpp bench_cli_test.cpp)
 target_link_libraries(experiment_cli_tests PRIVATE vorbench_experiment GTest::gtest_main)
 target_compile_definitions(experiment_cli_tests PRIVATE VORBENCH_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                            VORBENCH_BINARY="$<TARGET_FILE:vorbench>")

@@ -3,7 +3,6 @@
 // plasticity rules off the gain stays near zero; a 3-frequency, 1-trial sweep writes its table
 // and figure.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -18,12 +17,7 @@ namespace fs = std::filesystem;
 
 class ParadigmCliTest : public test::ScratchDirTest {
  protected:
-  int vorbench(const std::string& args) const {
-    const std::string cmd =
-        std::string("'") + VORBENCH_BINARY + "' " + args + " > '" + dir("log.txt") + "' 2>&1";
-    const int status = std::system(cmd.c_str());
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
+  int vorbench(const std::string& args) const { return run_logged(VORBENCH_BINARY, args); }
   std::vector<std::vector<std::string>> csv(const std::string& path) const {
     return csv_rows(slurp(path));
   }

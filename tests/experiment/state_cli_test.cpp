@@ -2,7 +2,6 @@
 // saved, then 5 more loaded from the run directory, equal trials 6-10 and the end weights of an
 // uninterrupted 10-trial run; a bad state file exits non-zero naming it and writes nothing.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -18,12 +17,7 @@ namespace fs = std::filesystem;
 class StateCliTest : public test::ScratchDirTest {
  protected:
   // Runs `vorbench ARGS` (output into DIR/log.txt); returns the exit code.
-  int vorbench(const std::string& args) const {
-    const std::string cmd =
-        std::string("'") + VORBENCH_BINARY + "' " + args + " > '" + dir("log.txt") + "' 2>&1";
-    const int status = std::system(cmd.c_str());
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
+  int vorbench(const std::string& args) const { return run_logged(VORBENCH_BINARY, args); }
   std::vector<std::string> lines(const std::string& path) const {
     std::istringstream in(slurp(path));
     std::vector<std::string> out;
