@@ -4,14 +4,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
 #include <optional>
 #include <stdexcept>
 
 #include "common/atomic_file.h"
 #include "vision/movie.h"
 #include "vision/video.h"
+#include "vision/video_codec.h"
 
 namespace vorbench::vision {
 
@@ -188,11 +187,11 @@ void RunVision::finish_trial(int next) {
 std::string write_batch_movie(const std::vector<std::pair<std::string, std::string>>& videos,
                               const std::string& out) {
   // Read frame by frame: six runs' videos of several trials each do not fit in memory at once.
-  std::vector<cv::VideoCapture> captures;
+  std::vector<std::unique_ptr<VideoDecoder>> captures;
   std::vector<std::string> titles;
   for (const auto& [title, video_path] : videos) {
-    captures.emplace_back(video_path);
-    if (!captures.back().isOpened()) throw std::runtime_error("cannot read back " + video_path);
+    captures.push_back(video_codec().open_decoder(video_path));
+    if (!captures.back()) throw std::runtime_error("cannot read back " + video_path);
     titles.push_back(title);
   }
   if (captures.empty()) throw std::runtime_error("no run wrote a video");
@@ -206,7 +205,7 @@ std::string write_batch_movie(const std::vector<std::pair<std::string, std::stri
     bool any = false;
     for (size_t k = 0; k < captures.size(); ++k) {
       cv::Mat f;
-      if (!ended[k] && captures[k].read(f)) {
+      if (!ended[k] && captures[k]->read(&f)) {
         current[k] = f;
         any = true;
       } else {

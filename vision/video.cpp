@@ -7,14 +7,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
 
 #include "common/atomic_file.h"
+#include "vision/video_codec.h"
 
 namespace vorbench::vision {
 
@@ -48,12 +47,6 @@ cv::Mat missing_panel(cv::Size size, const std::string& what) {
   cv::putText(panel, what, {(size.width - text.width) / 2, (size.height + text.height) / 2}, kFont,
               kFontScale, kWhite, 1, cv::LINE_AA);
   return panel;
-}
-
-std::string fourcc_string(int code) {
-  std::string s(4, ' ');
-  for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((code >> (8 * i)) & 0xff);
-  return s;
 }
 
 }  // namespace
@@ -392,7 +385,7 @@ cv::Mat compose_grid(const std::vector<cv::Mat>& tiles, const std::vector<std::s
 }
 
 struct VideoFileWriter::Impl {
-  cv::VideoWriter writer;
+  std::unique_ptr<VideoEncoder> writer;  // from the video codec module (vision/video_codec.h)
 };
 
 VideoFileWriter::VideoFileWriter(const std::string& path, cv::Size size, double fps)
@@ -426,11 +419,10 @@ VideoFileWriter::VideoFileWriter(const std::string& path, cv::Size size, double 
     throw std::runtime_error("video " + path + ": cannot create files in " + folder.string() +
                              "; choose a writable output folder");
   }
-  if (impl_->writer.open(partial_path_, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'),
-                         fps, size, true)) {
+  const VideoCodec& codec = video_codec();
+  if ((impl_->writer = codec.open_encoder(partial_path_, "avc1", fps, size))) {
     codec_ = "avc1";
-  } else if (impl_->writer.open(partial_path_, cv::CAP_FFMPEG,
-                                cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size, true)) {
+  } else if ((impl_->writer = codec.open_encoder(partial_path_, "mp4v", fps, size))) {
     codec_ = "mp4v";
     std::cerr << "warning: video " << path
               << ": this OpenCV/FFmpeg has no H.264 encoder; writing MPEG-4 Part 2 (mp4v) "
@@ -445,7 +437,7 @@ VideoFileWriter::VideoFileWriter(const std::string& path, cv::Size size, double 
 
 VideoFileWriter::~VideoFileWriter() {
   if (!closed_) {
-    impl_->writer.release();
+    impl_->writer->release();
     std::error_code ec;
     std::filesystem::remove(partial_path_, ec);
   }
@@ -460,14 +452,14 @@ void VideoFileWriter::write(const cv::Mat& bgr) {
       << size_.height << " BGR";
     throw std::invalid_argument(e.str());
   }
-  impl_->writer.write(bgr);
+  impl_->writer->write(bgr);
   ++frames_;
 }
 
 void VideoFileWriter::close() {
   if (closed_) return;
   closed_ = true;
-  impl_->writer.release();
+  impl_->writer->release();
   std::error_code ec;
   if (frames_ == 0) {
     std::filesystem::remove(partial_path_, ec);
@@ -493,23 +485,23 @@ void VideoFileWriter::close() {
 }
 
 VideoInfo read_video_info(const std::string& path) {
-  cv::VideoCapture capture(path, cv::CAP_FFMPEG);
-  if (!capture.isOpened()) {
+  const std::unique_ptr<VideoDecoder> capture = video_codec().open_decoder(path);
+  if (!capture) {
     throw std::runtime_error("video " + path + ": cannot be opened for reading");
   }
   VideoInfo info;
-  info.fourcc = fourcc_string(static_cast<int>(capture.get(cv::CAP_PROP_FOURCC)));
-  info.width = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_WIDTH));
-  info.height = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_HEIGHT));
-  info.fps = capture.get(cv::CAP_PROP_FPS);
+  info.fourcc = capture->fourcc();
+  info.width = capture->width();
+  info.height = capture->height();
+  info.fps = capture->fps();
   cv::Mat frame;
-  while (capture.read(frame)) ++info.frames;
+  while (capture->read(&frame)) ++info.frames;
   return info;
 }
 
 void write_png(const std::string& path, const cv::Mat& bgr) {
   std::vector<unsigned char> bytes;
-  if (bgr.empty() || !cv::imencode(".png", bgr, bytes)) {
+  if (bgr.empty() || !video_codec().encode_png(bgr, &bytes)) {
     throw std::runtime_error("snapshot " + path + ": the image could not be encoded as PNG");
   }
   write_file_atomically(path, std::string(bytes.begin(), bytes.end()));

@@ -7,11 +7,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <numbers>
-#include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
 
 #include "tests/vision/expect_error.h"
 #include "tests/vision/synthetic_scene.h"
+#include "vision/video_codec.h"
 
 namespace vorbench::vision {
 namespace {
@@ -357,9 +359,54 @@ TEST(Video, PngSnapshotRoundTrips) {
   cv::Mat image(30, 40, CV_8UC3);
   cv::randu(image, 0, 255);
   write_png(dir.file("fig8.png"), image);
-  const cv::Mat back = cv::imread(dir.file("fig8.png"), cv::IMREAD_COLOR);
+  const cv::Mat back = video_codec().read_image(dir.file("fig8.png"));
   ASSERT_EQ(back.size(), image.size());
   EXPECT_EQ(cv::norm(back, image, cv::NORM_INF), 0.0);
+}
+
+// The codecs are a module of their own: loading one that is not there names it and the fix.
+TEST(VideoCodecModule, AMissingModuleIsNamedWithTheFix) {
+  try {
+    load_video_codec("/nonexistent/libvorbench_video_codec.so");
+    FAIL() << "loaded a module that does not exist";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(
+        what.find("cannot load the video codec module /nonexistent/libvorbench_video_codec.so"),
+        std::string::npos)
+        << what;
+    EXPECT_NE(what.find("Fix: build vorbench again"), std::string::npos) << what;
+  }
+}
+
+// A library without the entry point (here the C library) is refused as another version's.
+TEST(VideoCodecModule, ALibraryWithoutTheEntryIsRefused) {
+  try {
+    load_video_codec("libc.so.6");
+    FAIL() << "took the C library for the codec module";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("has no vorbench_video_codec_v1"), std::string::npos)
+        << e.what();
+  }
+}
+
+// The module is loaded only by a process that writes or reads a video or a PNG.
+TEST(VideoCodecModule, OnlyLoadedOnFirstUse) {
+  auto loaded = [] {
+    std::ifstream maps("/proc/self/maps");
+    std::string line;
+    bool videoio = false, module = false;
+    while (std::getline(maps, line)) {
+      videoio |= line.find("libopencv_videoio") != std::string::npos;
+      module |= line.find("libvorbench_video_codec") != std::string::npos;
+    }
+    return std::make_pair(videoio, module);
+  };
+  if (loaded().second) GTEST_SKIP() << "another test of this process loaded the module already";
+  EXPECT_FALSE(loaded().first) << "OpenCV's video I/O is linked into the program";
+  (void)video_codec();
+  EXPECT_TRUE(loaded().first);
+  EXPECT_TRUE(loaded().second);
 }
 
 }  // namespace
